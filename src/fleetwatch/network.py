@@ -1,0 +1,449 @@
+"""Road networks: nodes in planar metres, undirected segments, both arc directions.
+
+A :class:`RoadNetwork` is immutable. Nodes are indexed ``0 .. n_nodes-1`` (the
+original identifiers are kept in :attr:`RoadNetwork.node_ids`); segments are indexed
+``0 .. n_segments-1`` with ``seg_u < seg_v``. Drones fly both ways along a segment
+(paper IV-A), so every segment ``s`` gives two arcs: ``2*s`` from ``seg_u`` to
+``seg_v`` and ``2*s + 1`` back. ``arc // 2`` is always the arc's segment.
+
+Build networks with :meth:`RoadNetwork.from_edges`, which validates and repairs the
+input (see its docstring), or load one with :func:`fleetwatch.load_network`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+from scipy.sparse import csgraph
+from scipy.spatial import ConvexHull, cKDTree
+
+from fleetwatch._errors import NetworkError, NetworkWarning
+
+if TYPE_CHECKING:
+    from fleetwatch.shortest_paths import ShortestPaths
+
+__all__ = ["NetworkSummary", "RoadNetwork"]
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+
+@dataclass(frozen=True)
+class NetworkSummary:
+    """Size and shape figures of a network, as printed by ``fleetwatch network info``."""
+
+    name: str
+    nodes: int
+    segments: int
+    total_length_km: float
+    area_km2: float
+    mean_degree_in_out: float
+    components: int
+    segment_length_min_m: float
+    segment_length_median_m: float
+    segment_length_max_m: float
+
+    def as_dict(self) -> dict[str, Any]:
+        """Return the summary as a plain, JSON-serialisable dictionary."""
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True, eq=False)
+class RoadNetwork:
+    """An undirected road network with planar coordinates in metres.
+
+    Parameters
+    ----------
+    xy
+        ``(n_nodes, 2)`` node coordinates in metres (a projected CRS).
+    seg_u, seg_v
+        Segment end nodes (internal indices), ``seg_u < seg_v``.
+    seg_length_m
+        Segment length ω in metres, finite and positive.
+    node_ids
+        Original node identifiers, one per node.
+    seg_attrs
+        Optional per-segment attribute arrays (e.g. ``name``, ``street_type``).
+    node_attrs
+        Optional per-node attribute arrays (e.g. ``lat``, ``lon``).
+    name
+        Human-readable name of the network (its source).
+    crs
+        Coordinate reference system of ``xy`` if known (e.g. ``"EPSG:25831"``).
+
+    Notes
+    -----
+    Use :meth:`from_edges` rather than the constructor: it validates the input.
+    """
+
+    xy: FloatArray
+    seg_u: IntArray
+    seg_v: IntArray
+    seg_length_m: FloatArray
+    node_ids: npt.NDArray[Any]
+    seg_attrs: Mapping[str, npt.NDArray[Any]] = field(default_factory=dict)
+    node_attrs: Mapping[str, npt.NDArray[Any]] = field(default_factory=dict)
+    name: str = "network"
+    crs: str | None = None
+
+    # ------------------------------------------------------------------ building
+    @classmethod
+    def from_edges(
+        cls,
+        node_ids: npt.ArrayLike,
+        xy: npt.ArrayLike,
+        edge_u: npt.ArrayLike,
+        edge_v: npt.ArrayLike,
+        length_m: npt.ArrayLike,
+        *,
+        seg_attrs: Mapping[str, npt.ArrayLike] | None = None,
+        node_attrs: Mapping[str, npt.ArrayLike] | None = None,
+        name: str = "network",
+        crs: str | None = None,
+        source: str | None = None,
+    ) -> RoadNetwork:
+        """Validate and build a network from node and edge tables.
+
+        Edges refer to nodes by their original identifiers. Validation:
+
+        - every edge end must name a known node, every length must be finite and
+          positive, node coordinates must be finite (else :class:`NetworkError`);
+        - self-loops are dropped; duplicate segments (either direction) are collapsed,
+          keeping the shortest (a :class:`NetworkWarning` says how many);
+        - if the graph is disconnected, only the largest component is kept (warning);
+        - a graph with no segment left is an error.
+
+        Parameters
+        ----------
+        node_ids, xy
+            Node identifiers and ``(n, 2)`` coordinates in metres.
+        edge_u, edge_v, length_m
+            Edge end identifiers and lengths in metres.
+        seg_attrs, node_attrs
+            Optional attribute columns, aligned with the edges / nodes given.
+        name, crs
+            Name of the network and CRS of the coordinates.
+        source
+            What to name in error messages (a file path, a spec); defaults to ``name``.
+
+        Returns
+        -------
+        RoadNetwork
+            The validated network.
+        """
+        where = source or name
+        ids = np.asarray(node_ids)
+        coords = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        if ids.shape[0] != coords.shape[0]:
+            raise NetworkError(f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates")
+        if ids.shape[0] == 0:
+            raise NetworkError(f"{where}: the network has no nodes; give a file with at least one edge")
+        if not np.all(np.isfinite(coords)):
+            bad = ids[~np.all(np.isfinite(coords), axis=1)][0]
+            raise NetworkError(f"{where}: node {bad!r} has a non-finite coordinate; fix its x/y")
+        uniq, first = np.unique(ids, return_index=True)
+        if uniq.shape[0] != ids.shape[0]:
+            dup = ids[np.setdiff1d(np.arange(ids.shape[0]), first)][0]
+            raise NetworkError(f"{where}: node id {dup!r} appears twice; node ids must be unique")
+
+        eu = np.asarray(edge_u)
+        ev = np.asarray(edge_v)
+        lengths = np.asarray(length_m, dtype=np.float64)
+        if not (eu.shape == ev.shape == lengths.shape):
+            raise NetworkError(f"{where}: edge columns have different lengths")
+        if eu.shape[0] == 0:
+            raise NetworkError(f"{where}: the network has no edges; give a file with at least one edge")
+        # Map identifiers to indices; unknown identifiers are an error.
+        order = np.argsort(ids, kind="stable")
+        sorted_ids = ids[order]
+        iu = _lookup(sorted_ids, order, eu)
+        iv = _lookup(sorted_ids, order, ev)
+        for arr, ends in ((iu, eu), (iv, ev)):
+            if np.any(arr < 0):
+                bad = ends[arr < 0][0]
+                raise NetworkError(
+                    f"{where}: an edge names unknown node {bad!r}; add it to the nodes table "
+                    "or remove the edge"
+                )
+        if not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
+            k = int(np.flatnonzero(~np.isfinite(lengths) | (lengths <= 0))[0])
+            raise NetworkError(
+                f"{where}: edge {eu[k]!r}-{ev[k]!r} has length {lengths[k]!r}; "
+                "lengths must be finite and positive (metres)"
+            )
+
+        attrs_in = {k: np.asarray(v) for k, v in (seg_attrs or {}).items()}
+        for k, v in attrs_in.items():
+            if v.shape[0] != eu.shape[0]:
+                raise NetworkError(f"{where}: edge attribute {k!r} has the wrong length")
+
+        keep = iu != iv
+        n_loops = int((~keep).sum())
+        if not keep.any():
+            raise NetworkError(
+                f"{where}: every edge is a self-loop, so there is no road to fly; "
+                "check the edge table's u/v columns"
+            )
+        a = np.minimum(iu, iv)[keep]
+        b = np.maximum(iu, iv)[keep]
+        lengths = lengths[keep]
+        attrs = {k: v[keep] for k, v in attrs_in.items()}
+        # Collapse duplicates: sort by (a, b, length) and keep the first of each pair.
+        order_e = np.lexsort((lengths, b, a))
+        a, b, lengths = a[order_e], b[order_e], lengths[order_e]
+        attrs = {k: v[order_e] for k, v in attrs.items()}
+        first_e = np.ones(a.shape[0], dtype=bool)
+        first_e[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+        n_dups = int((~first_e).sum())
+        a, b, lengths = a[first_e], b[first_e], lengths[first_e]
+        attrs = {k: v[first_e] for k, v in attrs.items()}
+        repairs = []
+        if n_loops:
+            repairs.append(f"dropped {n_loops} self-loop(s)")
+        if n_dups:
+            repairs.append(f"collapsed {n_dups} duplicate segment(s) (kept the shortest)")
+
+        n = ids.shape[0]
+        adj = sparse.coo_matrix((np.ones(a.shape[0]), (a, b)), shape=(n, n)).tocsr()
+        n_comp, labels = csgraph.connected_components(adj, directed=False)
+        # Isolated nodes (no edge at all) are not kept either.
+        used = np.zeros(n, dtype=bool)
+        used[a] = True
+        used[b] = True
+        if n_comp > 1:
+            sizes = np.bincount(labels[a], minlength=n_comp)
+            biggest = int(np.argmax(sizes))
+            keep_nodes = labels == biggest
+            n_real = int(np.unique(labels[used]).shape[0])
+            if n_real > 1:
+                repairs.append(
+                    f"the graph has {n_real} connected components; kept the largest "
+                    f"({int(keep_nodes.sum())} of {int(used.sum())} nodes)"
+                )
+        else:
+            keep_nodes = used
+        keep_nodes &= used
+        if repairs:
+            warnings.warn(f"{where}: " + "; ".join(repairs), NetworkWarning, stacklevel=2)
+
+        new_index = np.full(n, -1, dtype=np.int64)
+        new_index[keep_nodes] = np.arange(int(keep_nodes.sum()))
+        seg_keep = keep_nodes[a]
+        su = new_index[a[seg_keep]]
+        sv = new_index[b[seg_keep]]
+        seg_len = lengths[seg_keep]
+        attrs = {k: v[seg_keep] for k, v in attrs.items()}
+        # Canonical segment order: by (u, v).
+        order_s = np.lexsort((sv, su))
+        nattrs = {k: np.asarray(v)[keep_nodes] for k, v in (node_attrs or {}).items()}
+        return cls(
+            xy=coords[keep_nodes].copy(),
+            seg_u=su[order_s].astype(np.int64),
+            seg_v=sv[order_s].astype(np.int64),
+            seg_length_m=seg_len[order_s].astype(np.float64),
+            node_ids=ids[keep_nodes],
+            seg_attrs={k: v[order_s] for k, v in attrs.items()},
+            node_attrs=nattrs,
+            name=name,
+            crs=crs,
+        )
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes."""
+        return int(self.xy.shape[0])
+
+    @property
+    def n_segments(self) -> int:
+        """Number of undirected road segments."""
+        return int(self.seg_u.shape[0])
+
+    @property
+    def n_arcs(self) -> int:
+        """Number of directed arcs (two per segment)."""
+        return 2 * self.n_segments
+
+    # ------------------------------------------------------------------ arcs
+    @cached_property
+    def arc_tail(self) -> IntArray:
+        """Tail node of every arc (arc ``2s`` is ``u→v``, ``2s+1`` is ``v→u``)."""
+        out = np.empty(self.n_arcs, dtype=np.int64)
+        out[0::2] = self.seg_u
+        out[1::2] = self.seg_v
+        return out
+
+    @cached_property
+    def arc_head(self) -> IntArray:
+        """Head node of every arc."""
+        out = np.empty(self.n_arcs, dtype=np.int64)
+        out[0::2] = self.seg_v
+        out[1::2] = self.seg_u
+        return out
+
+    @cached_property
+    def arc_length_m(self) -> FloatArray:
+        """Length of every arc in metres (that of its segment)."""
+        return np.repeat(self.seg_length_m, 2)
+
+    @cached_property
+    def arc_segment(self) -> IntArray:
+        """Segment of every arc (``arc // 2``)."""
+        return np.arange(self.n_arcs, dtype=np.int64) // 2
+
+    @cached_property
+    def _out_csr(self) -> sparse.csr_matrix:
+        # data holds arc index + 1 so that arc 0 is not an implicit zero.
+        m = sparse.csr_matrix(
+            (np.arange(1, self.n_arcs + 1, dtype=np.int64), (self.arc_tail, self.arc_head)),
+            shape=(self.n_nodes, self.n_nodes),
+        )
+        m.sort_indices()
+        return m
+
+    @property
+    def out_indptr(self) -> IntArray:
+        """CSR row pointer: arcs out of node ``i`` are ``out_arcs[out_indptr[i]:out_indptr[i+1]]``."""
+        return np.asarray(self._out_csr.indptr, dtype=np.int64)
+
+    @cached_property
+    def out_arcs(self) -> IntArray:
+        """Arc indices grouped by tail node (see :attr:`out_indptr`)."""
+        return np.asarray(self._out_csr.data, dtype=np.int64) - 1
+
+    def arcs_out_of(self, node: int) -> IntArray:
+        """Return the arcs leaving ``node``."""
+        p = self._out_csr.indptr
+        return self.out_arcs[p[node] : p[node + 1]]
+
+    def arc_between(self, i: int, j: int) -> int:
+        """Return the arc ``i → j``, or ``-1`` if ``i`` and ``j`` are not adjacent."""
+        return int(self._out_csr[i, j]) - 1
+
+    def arcs_between(self, i: npt.ArrayLike, j: npt.ArrayLike) -> IntArray:
+        """Vectorised :meth:`arc_between`: arc index per pair, ``-1`` where not adjacent."""
+        ii = np.asarray(i, dtype=np.int64)
+        jj = np.asarray(j, dtype=np.int64)
+        vals = np.asarray(self._out_csr[ii, jj]).ravel().astype(np.int64)
+        return vals - 1
+
+    def segment_between(self, i: int, j: int) -> int:
+        """Return the segment joining ``i`` and ``j``, or ``-1`` if there is none."""
+        a = self.arc_between(i, j)
+        return a // 2 if a >= 0 else -1
+
+    @cached_property
+    def degree(self) -> IntArray:
+        """Number of segments at each node."""
+        return np.bincount(np.concatenate([self.seg_u, self.seg_v]), minlength=self.n_nodes)
+
+    @cached_property
+    def length_matrix(self) -> sparse.csr_matrix:
+        """Symmetric sparse matrix of segment lengths (metres)."""
+        m = sparse.csr_matrix(
+            (self.arc_length_m, (self.arc_tail, self.arc_head)),
+            shape=(self.n_nodes, self.n_nodes),
+        )
+        m.sort_indices()
+        return m
+
+    # ------------------------------------------------------------------ geometry
+    @cached_property
+    def _kdtree(self) -> cKDTree:
+        return cKDTree(self.xy)
+
+    def nearest_node(self, x: float, y: float) -> int:
+        """Return the node closest (straight line) to the point ``(x, y)`` in metres."""
+        _, idx = self._kdtree.query([x, y])
+        return int(idx)
+
+    def nearest_nodes(self, points: npt.ArrayLike) -> IntArray:
+        """Vectorised :meth:`nearest_node` for an ``(m, 2)`` array of points."""
+        _, idx = self._kdtree.query(np.asarray(points, dtype=np.float64).reshape(-1, 2))
+        return np.asarray(idx, dtype=np.int64)
+
+    @cached_property
+    def segment_midpoints(self) -> FloatArray:
+        """``(n_segments, 2)`` midpoints of the straight lines between segment ends."""
+        return 0.5 * (self.xy[self.seg_u] + self.xy[self.seg_v])
+
+    def path_length_m(self, path: npt.ArrayLike) -> float:
+        """Length in metres of a node path; raises :class:`NetworkError` on a missing arc."""
+        p = np.asarray(path, dtype=np.int64)
+        if p.shape[0] < 2:
+            return 0.0
+        arcs = self.arcs_between(p[:-1], p[1:])
+        if np.any(arcs < 0):
+            k = int(np.flatnonzero(arcs < 0)[0])
+            raise NetworkError(f"path uses a missing arc {int(p[k])}->{int(p[k + 1])}")
+        return float(self.arc_length_m[arcs].sum())
+
+    # ------------------------------------------------------------------ paths
+    @cached_property
+    def shortest_paths(self) -> ShortestPaths:
+        """Shortest-path engine of this network (all-pairs or cached rows by size)."""
+        from fleetwatch.shortest_paths import ShortestPaths
+
+        return ShortestPaths(self)
+
+    # ------------------------------------------------------------------ summary
+    def summary(self) -> NetworkSummary:
+        """Return size and shape figures (area is the convex hull of the nodes)."""
+        n_comp, _ = csgraph.connected_components(self.length_matrix, directed=False)
+        if self.n_nodes >= 3:
+            try:
+                area = float(ConvexHull(self.xy).volume) / 1e6
+            except Exception:  # collinear points: no 2-D hull
+                area = 0.0
+        else:
+            area = 0.0
+        return NetworkSummary(
+            name=self.name,
+            nodes=self.n_nodes,
+            segments=self.n_segments,
+            total_length_km=float(self.seg_length_m.sum()) / 1000.0,
+            area_km2=area,
+            mean_degree_in_out=2.0 * self.n_arcs / self.n_nodes,
+            components=int(n_comp),
+            segment_length_min_m=float(self.seg_length_m.min()),
+            segment_length_median_m=float(np.median(self.seg_length_m)),
+            segment_length_max_m=float(self.seg_length_m.max()),
+        )
+
+    def to_networkx(self) -> Any:
+        """Return an undirected ``networkx.Graph`` (nodes are internal indices)."""
+        import networkx as nx
+
+        g = nx.Graph(name=self.name, crs=self.crs)
+        for i in range(self.n_nodes):
+            attrs = {k: _py(v[i]) for k, v in self.node_attrs.items()}
+            g.add_node(i, x=float(self.xy[i, 0]), y=float(self.xy[i, 1]),
+                       node_id=_py(self.node_ids[i]), **attrs)
+        for s in range(self.n_segments):
+            attrs = {k: _py(v[s]) for k, v in self.seg_attrs.items()}
+            g.add_edge(int(self.seg_u[s]), int(self.seg_v[s]),
+                       length=float(self.seg_length_m[s]), **attrs)
+        return g
+
+
+def _py(value: Any) -> Any:
+    """Numpy scalar → plain Python value (for networkx/JSON)."""
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _lookup(sorted_ids: npt.NDArray[Any], order: IntArray, query: npt.NDArray[Any]) -> IntArray:
+    """Indices of ``query`` identifiers in the node table, ``-1`` where absent."""
+    try:
+        pos = np.searchsorted(sorted_ids, query)
+    except TypeError:  # mixed types (e.g. str ids vs int edges): compare as strings
+        return _lookup(sorted_ids.astype(str), order, query.astype(str))
+    pos = np.clip(pos, 0, sorted_ids.shape[0] - 1)
+    found = sorted_ids[pos] == query
+    return np.where(found, order[pos], -1).astype(np.int64)

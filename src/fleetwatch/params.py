@@ -1,0 +1,249 @@
+"""Run parameters: frozen dataclasses with the paper's values as defaults.
+
+Units are in the names (``speed_mps``, ``comm_range_m``, ``..._pct_per_min``). Load a
+TOML file with :meth:`Parameters.from_toml`; sections and keys mirror the dataclasses::
+
+    seed = 7
+    network = "eixample"
+
+    [fleet]
+    n_drones = 30
+    speed_mps = 8.0
+
+    [planning]
+    detour_alpha = 0.3
+
+An empty file gives the defaults. An unknown key, a value of the wrong type or out of
+range is a :class:`~fleetwatch.ConfigError` naming the key (``fleet.speed_mps``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any, TypeVar, get_type_hints
+
+from fleetwatch._errors import ConfigError
+
+__all__ = [
+    "DemandParams",
+    "FleetParams",
+    "InformationParams",
+    "Parameters",
+    "PlanningParams",
+]
+
+T = TypeVar("T")
+
+
+def _spec(default: Any, *, lo: float | None = None, hi: float | None = None,
+          lo_open: bool = False, choices: tuple[str, ...] | None = None, doc: str = "") -> Any:
+    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc}
+    if isinstance(default, list | tuple | dict):
+        return field(default_factory=lambda: type(default)(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class FleetParams:
+    """The drone fleet (paper IV-A)."""
+
+    n_drones: int = _spec(30, lo=1, doc="number of drones")
+    speed_mps: float = _spec(8.0, lo=0.0, lo_open=True, doc="constant flight speed (m/s)")
+    battery_init_min_pct: float = _spec(30.0, lo=0.0, hi=100.0, doc="initial charge, lower bound (%)")
+    battery_init_max_pct: float = _spec(90.0, lo=0.0, hi=100.0, doc="initial charge, upper bound (%)")
+    consumption_pct_per_min: float = _spec(1.68, lo=0.0, lo_open=True, doc="battery use while flying (%/min)")
+    charging_pct_per_min: float = _spec(4.8, lo=0.0, lo_open=True, doc="charging rate at a station (%/min)")
+    n_charging_stations: int = _spec(2, lo=1, doc="number of charging stations")
+    charging_station_nodes: list[int] = _spec([], doc="station node ids (empty: chosen automatically)")
+
+    def __post_init__(self) -> None:
+        if self.battery_init_min_pct > self.battery_init_max_pct:
+            raise ConfigError(
+                "fleet.battery_init_min_pct is above fleet.battery_init_max_pct; swap them"
+            )
+
+
+@dataclass(frozen=True)
+class DemandParams:
+    """Parcel orders (paper IV-A)."""
+
+    order_rate_per_s: float = _spec(0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)")
+    n_parcels: int = _spec(150, lo=1, doc="number of parcels in a run")
+    od_csv: str = _spec("", doc="CSV of origin,destination,release_s (empty: synthetic demand)")
+
+
+@dataclass(frozen=True)
+class PlanningParams:
+    """Detour planning (paper II-C, III)."""
+
+    detour_alpha: float = _spec(0.3, lo=0.0, doc="allowed detour over the shortest trip (fraction)")
+    comm_range_m: float = _spec(300.0, lo=0.0, doc="communication range R_c (m)")
+
+
+@dataclass(frozen=True)
+class InformationParams:
+    """Traffic-information model (paper II-B)."""
+
+    beta: str = _spec("street_class", doc="β source: uniform, street_class, random or csv:PATH")
+    beta_base: float = _spec(1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)")
+    saturation_s: float = _spec(1800.0, lo=0.0, lo_open=True, doc="saturation time τ_sat (s)")
+
+    def __post_init__(self) -> None:
+        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith("csv:"):
+            raise ConfigError(
+                f"information.beta = {self.beta!r} is unknown; use uniform, street_class, "
+                "random or csv:PATH"
+            )
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """All parameters of a run.
+
+    Attributes
+    ----------
+    seed
+        Seed of the run's ``numpy.random.Generator``.
+    network
+        Network spec (see :func:`fleetwatch.load_network`).
+    fleet, demand, planning, information
+        The sections.
+    """
+
+    seed: int = _spec(0, lo=0, doc="seed of the run's random generator")
+    network: str = _spec("eixample", doc="network spec: eixample, a file, a folder or place:QUERY")
+    fleet: FleetParams = field(default_factory=FleetParams)
+    demand: DemandParams = field(default_factory=DemandParams)
+    planning: PlanningParams = field(default_factory=PlanningParams)
+    information: InformationParams = field(default_factory=InformationParams)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Parameters:
+        """Load parameters from a TOML file (missing keys keep their defaults).
+
+        Raises
+        ------
+        ConfigError
+            The file is missing or not TOML, or has an unknown key or a bad value.
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"config file {p} not found; give the path of a TOML file")
+        try:
+            data = tomllib.loads(p.read_text(encoding="utf-8"))
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"config file {p} is not valid TOML ({exc}); fix the syntax") from None
+        return cls.from_dict(data, where=str(p))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], *, where: str = "config") -> Parameters:
+        """Build parameters from nested dictionaries (as read from TOML)."""
+        return _from_dict(cls, data, prefix="", where=where)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the parameters as nested plain dictionaries (TOML/JSON-ready)."""
+        return dataclasses.asdict(self)
+
+    def replace(self, **changes: Any) -> Parameters:
+        """Return a copy with dotted keys changed, e.g. ``replace(**{"fleet.n_drones": 3})``."""
+        data = self.to_dict()
+        for key, value in changes.items():
+            node = data
+            *head, last = key.split(".")
+            for h in head:
+                if h not in node or not isinstance(node[h], dict):
+                    raise ConfigError(f"unknown parameter section {h!r} in {key!r}")
+                node = node[h]
+            if last not in node:
+                raise ConfigError(f"unknown parameter {key!r}")
+            node[last] = value
+        return Parameters.from_dict(data)
+
+    def to_toml(self) -> str:
+        """Serialise to TOML text (loadable by :meth:`from_toml`)."""
+        top = []
+        sections = []
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if dataclasses.is_dataclass(value):
+                lines = [f"[{f.name}]"]
+                for g in fields(value):
+                    lines.append(f"{g.name} = {_toml_value(getattr(value, g.name))}")
+                sections.append("\n".join(lines))
+            else:
+                top.append(f"{f.name} = {_toml_value(value)}")
+        return "\n".join(top) + "\n\n" + "\n\n".join(sections) + "\n"
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} as TOML")
+
+
+def _from_dict(cls: type[T], data: Any, *, prefix: str, where: str) -> T:
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: [{prefix.rstrip('.')}] must be a table")
+    hints = get_type_hints(cls)
+    known = {f.name: f for f in fields(cls)}  # type: ignore[arg-type]
+    for key in data:
+        if key not in known:
+            valid = ", ".join(sorted(known))
+            raise ConfigError(f"{where}: unknown key {prefix}{key!r}; valid keys here: {valid}")
+    kwargs: dict[str, Any] = {}
+    for name, f in known.items():
+        if name not in data:
+            continue
+        full = f"{prefix}{name}"
+        hint = hints[name]
+        value = data[name]
+        if dataclasses.is_dataclass(hint):
+            kwargs[name] = _from_dict(hint, value, prefix=f"{full}.", where=where)  # type: ignore[arg-type]
+            continue
+        kwargs[name] = _check_value(full, hint, value, f.metadata, where)
+    try:
+        return cls(**kwargs)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
+
+
+def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
+    origin = getattr(hint, "__origin__", None)
+    if hint is bool:
+        ok = isinstance(value, bool)
+    elif hint is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif hint is float:
+        ok = isinstance(value, int | float) and not isinstance(value, bool)
+        if ok:
+            value = float(value)
+    elif hint is str:
+        ok = isinstance(value, str)
+    elif origin is list:
+        ok = isinstance(value, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in value)
+        value = list(value) if ok else value
+    else:  # pragma: no cover - all fields use the types above
+        ok = True
+    if not ok:
+        tname = getattr(hint, "__name__", str(hint))
+        raise ConfigError(f"{where}: {key} = {value!r} must be of type {tname}")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if lo is not None and isinstance(value, int | float):
+        if (meta.get("lo_open") and not value > lo) or value < lo:
+            rel = ">" if meta.get("lo_open") else "≥"
+            raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be {rel} {lo}")
+    if hi is not None and isinstance(value, int | float) and value > hi:
+        raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be ≤ {hi}")
+    choices = meta.get("choices")
+    if choices and value not in choices:
+        raise ConfigError(f"{where}: {key} = {value!r} is unknown; use one of {', '.join(choices)}")
+    return value
