@@ -1,0 +1,258 @@
+"""Planning instances: one cluster's replanning problem (paper eq. 2–3), JSON round-trip.
+
+A :class:`PlanningInstance` holds everything a planner needs and nothing else: the
+network, the drones of the cluster as :class:`DroneTask` (planning origin ``O'_k``,
+destination ``D_k``, arrival offset ``Δt_k`` and flight budget), the shared belief
+(last-visit time per segment), the current time ``T_curr`` and the information model
+(β, ω, R^max).
+
+Budget convention
+-----------------
+``DroneTask.budget_s`` is the longest allowed *flight time from O'_k to D_k*. The
+simulator computes it from the time the drone reaches ``O'_k`` (``T_curr + Δt_k``):
+``min((1+α)·τ_s(O_k, D_k) − (T_curr + Δt_k − T_pickup,k), B_battery,k)``. The paper's
+eq. (3) measures the elapsed time at ``T_curr`` and its constraint (2f) then allows
+``t_D ≤ B_eff + Δt``, which would let each replan overrun the detour budget by
+``Δt_k``; measuring at ``O'_k`` keeps every delivery inside ``(1+α)·τ_s``. In the model
+the arrival bound is ``t_{D_k} ≤ Δt_k + budget_s`` with ``t_{O'_k} = Δt_k``.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from fleetwatch._errors import PlanningError
+from fleetwatch.information import InformationModel
+from fleetwatch.network import RoadNetwork
+
+__all__ = ["DroneTask", "PlanningInstance"]
+
+FloatArray = npt.NDArray[np.float64]
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class DroneTask:
+    """One drone of a cluster to plan.
+
+    Attributes
+    ----------
+    drone_id
+        The drone's identifier (informative).
+    origin
+        Planning origin ``O'_k`` (node index): the end node of the edge it is flying.
+    destination
+        Delivery destination ``D_k`` (node index).
+    offset_s
+        ``Δt_k``: time from ``T_curr`` until the drone reaches ``origin`` (s, ≥ 0).
+    budget_s
+        Longest allowed flight time from ``origin`` to ``destination`` (s).
+    """
+
+    drone_id: int
+    origin: int
+    destination: int
+    offset_s: float
+    budget_s: float
+
+
+@dataclass(eq=False)
+class PlanningInstance:
+    """The joint replanning problem of one cluster.
+
+    Attributes
+    ----------
+    network
+        The road network (drones fly both arc directions of every segment).
+    drones
+        The cluster's drones; routes are returned in this order.
+    last_visit
+        Shared belief ``B``: last-visit time per segment (s, global clock). Values may
+        lie in the future (visits other drones plan); they then give no reward.
+    t_now_s
+        ``T_curr``, the global time of the planning event (s).
+    info
+        β, ω and R^max per segment.
+    speed_mps
+        Constant flight speed; arc time ``τ_s(i, j) = ω_ij / speed``.
+    """
+
+    network: RoadNetwork
+    drones: list[DroneTask]
+    last_visit: FloatArray
+    t_now_s: float
+    info: InformationModel
+    speed_mps: float = 8.0
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        n_seg = self.network.n_segments
+        self.last_visit = np.asarray(self.last_visit, dtype=np.float64)
+        if self.last_visit.shape != (n_seg,):
+            raise PlanningError(
+                f"belief has {self.last_visit.shape[0]} entries but the network has {n_seg} segments"
+            )
+        if self.info.n_segments != n_seg:
+            raise PlanningError("information model and network disagree on the number of segments")
+        if not self.speed_mps > 0:
+            raise PlanningError(f"speed must be positive, got {self.speed_mps}")
+        for d in self.drones:
+            for node in (d.origin, d.destination):
+                if not 0 <= node < self.network.n_nodes:
+                    raise PlanningError(
+                        f"drone {d.drone_id}: node {node} is not in the network "
+                        f"(0..{self.network.n_nodes - 1})"
+                    )
+            if not (np.isfinite(d.offset_s) and d.offset_s >= 0):
+                raise PlanningError(f"drone {d.drone_id}: offset_s must be finite and ≥ 0")
+            if not np.isfinite(d.budget_s):
+                raise PlanningError(f"drone {d.drone_id}: budget_s must be finite")
+
+    @property
+    def arc_time_s(self) -> FloatArray:
+        """Flight time of every arc in seconds."""
+        return self.network.arc_length_m / self.speed_mps
+
+    def shortest_time_s(self, k: int) -> float:
+        """Shortest flight time of drone ``k`` (index in :attr:`drones`)."""
+        d = self.drones[k]
+        return self.network.shortest_paths.dist_m(d.origin, d.destination) / self.speed_mps
+
+    # ------------------------------------------------------------------ JSON
+    def to_json_dict(self) -> dict[str, Any]:
+        """Plain dictionary for JSON (see ``docs/planner.md`` for the format)."""
+        net = self.network
+        return {
+            "format": "fleetwatch-planning-instance",
+            "version": FORMAT_VERSION,
+            "t_now_s": float(self.t_now_s),
+            "speed_mps": float(self.speed_mps),
+            "network": {
+                "name": net.name,
+                "crs": net.crs,
+                "node_ids": [_py(v) for v in net.node_ids],
+                "xy": np.round(net.xy, 4).tolist(),
+                "segments": [
+                    [int(u), int(v), float(w)]
+                    for u, v, w in zip(net.seg_u, net.seg_v, net.seg_length_m, strict=True)
+                ],
+            },
+            "segments": {
+                "beta": self.info.beta.tolist(),
+                "r_max": self.info.r_max.tolist(),
+                "last_visit": self.last_visit.tolist(),
+            },
+            "drones": [
+                {
+                    "drone_id": d.drone_id,
+                    "origin": d.origin,
+                    "destination": d.destination,
+                    "offset_s": d.offset_s,
+                    "budget_s": d.budget_s,
+                }
+                for d in self.drones
+            ],
+            "meta": self.meta,
+        }
+
+    @classmethod
+    def from_json_dict(cls, data: Any, *, where: str = "instance") -> PlanningInstance:
+        """Inverse of :meth:`to_json_dict`; malformed data is a :class:`PlanningError`."""
+        try:
+            if not isinstance(data, dict) or data.get("format") != "fleetwatch-planning-instance":
+                raise PlanningError(
+                    f"{where}: not a fleetwatch planning instance (missing "
+                    "'format': 'fleetwatch-planning-instance'); write one with "
+                    "'fleetwatch plan --example FILE.json'"
+                )
+            n = data["network"]
+            segs = np.asarray(n["segments"], dtype=np.float64).reshape(-1, 3)
+            xy = np.asarray(n["xy"], dtype=np.float64).reshape(-1, 2)
+            net = RoadNetwork(
+                xy=xy,
+                seg_u=segs[:, 0].astype(np.int64),
+                seg_v=segs[:, 1].astype(np.int64),
+                seg_length_m=segs[:, 2].copy(),
+                node_ids=np.asarray(n.get("node_ids", list(range(xy.shape[0])))),
+                name=str(n.get("name", "instance")),
+                crs=n.get("crs"),
+            )
+            _check_network(net, where)
+            s = data["segments"]
+            info = InformationModel(
+                beta=np.asarray(s["beta"], dtype=np.float64),
+                length_m=net.seg_length_m.astype(np.float64),
+                r_max=np.asarray(s["r_max"], dtype=np.float64),
+            )
+            drones = [
+                DroneTask(
+                    drone_id=int(d["drone_id"]),
+                    origin=int(d["origin"]),
+                    destination=int(d["destination"]),
+                    offset_s=float(d.get("offset_s", 0.0)),
+                    budget_s=float(d["budget_s"]),
+                )
+                for d in data["drones"]
+            ]
+            for arr, name in ((info.beta, "beta"), (info.r_max, "r_max")):
+                if arr.shape != (net.n_segments,):
+                    raise PlanningError(f"{where}: segments.{name} needs one value per segment")
+            return cls(
+                network=net,
+                drones=drones,
+                last_visit=np.asarray(s["last_visit"], dtype=np.float64),
+                t_now_s=float(data["t_now_s"]),
+                info=info,
+                speed_mps=float(data.get("speed_mps", 8.0)),
+                meta=dict(data.get("meta", {})),
+            )
+        except PlanningError:
+            raise
+        except KeyError as exc:
+            raise PlanningError(f"{where}: missing field {exc.args[0]!r}; see docs/planner.md") from None
+        except (TypeError, ValueError) as exc:
+            raise PlanningError(f"{where}: malformed value ({exc}); see docs/planner.md") from None
+
+    def save(self, path: str | Path) -> None:
+        """Write the instance as JSON."""
+        Path(path).write_text(json.dumps(self.to_json_dict()), encoding="utf-8")
+
+    @classmethod
+    def load(cls, path: str | Path) -> PlanningInstance:
+        """Read an instance written by :meth:`save`.
+
+        Raises
+        ------
+        PlanningError
+            Missing file, invalid JSON or malformed content.
+        """
+        p = Path(path)
+        if not p.is_file():
+            raise PlanningError(f"instance file {p} not found; write one with 'fleetwatch plan --example {p}'")
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise PlanningError(f"instance file {p} is not valid JSON ({exc.__class__.__name__}: {exc})") from None
+        return cls.from_json_dict(data, where=str(p))
+
+
+def _check_network(net: RoadNetwork, where: str) -> None:
+    n = net.n_nodes
+    if net.n_segments == 0:
+        raise PlanningError(f"{where}: the network has no segments")
+    if np.any(net.seg_u < 0) or np.any(net.seg_v >= n) or np.any(net.seg_v < 0) or np.any(net.seg_u >= n):
+        raise PlanningError(f"{where}: a segment names a node outside 0..{n - 1}")
+    if np.any(net.seg_u == net.seg_v):
+        raise PlanningError(f"{where}: a segment is a self-loop")
+    if not np.all(np.isfinite(net.seg_length_m)) or np.any(net.seg_length_m <= 0):
+        raise PlanningError(f"{where}: segment lengths must be finite and positive")
+
+
+def _py(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
