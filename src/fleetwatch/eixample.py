@@ -26,6 +26,7 @@ For the real district, load ``eixample_nodes.csv``/``eixample_edges.csv`` (see
 
 from __future__ import annotations
 
+import itertools
 from functools import lru_cache
 
 import numpy as np
@@ -186,7 +187,7 @@ def _arrangement(lines: list[Line]) -> tuple[npt.NDArray[np.float64], list[tuple
         mask = pt_line == li
         order = np.argsort(pt_t[mask], kind="stable")
         nodes = label[mask][order]
-        for a, b in zip(nodes[:-1], nodes[1:], strict=True):
+        for a, b in itertools.pairwise(nodes):
             if a == b:
                 continue
             key = (int(min(a, b)), int(max(a, b)))

@@ -210,7 +210,9 @@ def beta_street_class(
     if attr not in network.seg_attrs:
         raise ConfigError(f"the network has no segment attribute {attr!r}")
     raw = network.seg_attrs[attr]
-    classes, inverse = np.unique(np.asarray([str(c).strip().lower() for c in raw]), return_inverse=True)
+    classes, inverse = np.unique(
+        np.asarray([str(c).strip().lower() for c in raw]), return_inverse=True
+    )
     f = np.array([factors.get(str(c), 1.0) for c in classes])
     return base * f[inverse]
 
@@ -237,7 +239,9 @@ def beta_from_csv(network: RoadNetwork, path: str | Path) -> FloatArray:
         try:
             b = float(row["beta"])
         except ValueError:
-            raise ConfigError(f"β file {p} line {k}: beta {row['beta']!r} is not a number") from None
+            raise ConfigError(
+                f"β file {p} line {k}: beta {row['beta']!r} is not a number"
+            ) from None
         if "segment" in cols:
             s = int(row["segment"])
         else:
@@ -307,6 +311,4 @@ def beta_from_spec(
         return beta_random_field(network, np.random.default_rng(seed), base)
     if spec.startswith("csv:"):
         return beta_from_csv(network, spec[4:])
-    raise ConfigError(
-        f"unknown β source {spec!r}; use uniform, street_class, random or csv:PATH"
-    )
+    raise ConfigError(f"unknown β source {spec!r}; use uniform, street_class, random or csv:PATH")

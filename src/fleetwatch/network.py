@@ -142,16 +142,24 @@ class RoadNetwork:
         ids = np.asarray(node_ids)
         coords = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if ids.shape[0] != coords.shape[0]:
-            raise NetworkError(f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates")
+            raise NetworkError(
+                f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates"
+            )
         if ids.shape[0] == 0:
-            raise NetworkError(f"{where}: the network has no nodes; give a file with at least one edge")
+            raise NetworkError(
+                f"{where}: the network has no nodes; give a file with at least one edge"
+            )
         if not np.all(np.isfinite(coords)):
             bad = ids[~np.all(np.isfinite(coords), axis=1)][0]
-            raise NetworkError(f"{where}: node {bad!r} has a non-finite coordinate; fix its x/y")
+            raise NetworkError(
+                f"{where}: node {_py(bad)!r} has a non-finite coordinate; fix its x/y"
+            )
         uniq, first = np.unique(ids, return_index=True)
         if uniq.shape[0] != ids.shape[0]:
             dup = ids[np.setdiff1d(np.arange(ids.shape[0]), first)][0]
-            raise NetworkError(f"{where}: node id {dup!r} appears twice; node ids must be unique")
+            raise NetworkError(
+                f"{where}: node id {_py(dup)!r} appears twice; node ids must be unique"
+            )
 
         eu = np.asarray(edge_u)
         ev = np.asarray(edge_v)
@@ -159,7 +167,9 @@ class RoadNetwork:
         if not (eu.shape == ev.shape == lengths.shape):
             raise NetworkError(f"{where}: edge columns have different lengths")
         if eu.shape[0] == 0:
-            raise NetworkError(f"{where}: the network has no edges; give a file with at least one edge")
+            raise NetworkError(
+                f"{where}: the network has no edges; give a file with at least one edge"
+            )
         # Map identifiers to indices; unknown identifiers are an error.
         order = np.argsort(ids, kind="stable")
         sorted_ids = ids[order]
@@ -169,20 +179,20 @@ class RoadNetwork:
             if np.any(arr < 0):
                 bad = ends[arr < 0][0]
                 raise NetworkError(
-                    f"{where}: an edge names unknown node {bad!r}; add it to the nodes table "
+                    f"{where}: an edge names unknown node {_py(bad)!r}; add it to the nodes table "
                     "or remove the edge"
                 )
         if not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
             k = int(np.flatnonzero(~np.isfinite(lengths) | (lengths <= 0))[0])
             raise NetworkError(
-                f"{where}: edge {eu[k]!r}-{ev[k]!r} has length {lengths[k]!r}; "
+                f"{where}: edge {_py(eu[k])!r}-{_py(ev[k])!r} has length {float(lengths[k])!r}; "
                 "lengths must be finite and positive (metres)"
             )
 
         attrs_in = {k: np.asarray(v) for k, v in (seg_attrs or {}).items()}
-        for k, v in attrs_in.items():
+        for key, v in attrs_in.items():
             if v.shape[0] != eu.shape[0]:
-                raise NetworkError(f"{where}: edge attribute {k!r} has the wrong length")
+                raise NetworkError(f"{where}: edge attribute {key!r} has the wrong length")
 
         keep = iu != iv
         n_loops = int((~keep).sum())
@@ -323,16 +333,29 @@ class RoadNetwork:
         p = self._out_csr.indptr
         return self.out_arcs[p[node] : p[node + 1]]
 
+    @cached_property
+    def _arc_keys(self) -> tuple[IntArray, IntArray]:
+        # Sorted (tail * n + head) keys for vectorised arc lookup by binary search.
+        keys = self.arc_tail * self.n_nodes + self.arc_head
+        order = np.argsort(keys, kind="stable")
+        return keys[order], order.astype(np.int64)
+
     def arc_between(self, i: int, j: int) -> int:
         """Return the arc ``i → j``, or ``-1`` if ``i`` and ``j`` are not adjacent."""
-        return int(self._out_csr[i, j]) - 1
+        return int(self.arcs_between([i], [j])[0])
 
     def arcs_between(self, i: npt.ArrayLike, j: npt.ArrayLike) -> IntArray:
         """Vectorised :meth:`arc_between`: arc index per pair, ``-1`` where not adjacent."""
-        ii = np.asarray(i, dtype=np.int64)
-        jj = np.asarray(j, dtype=np.int64)
-        vals = np.asarray(self._out_csr[ii, jj]).ravel().astype(np.int64)
-        return vals - 1
+        ii = np.asarray(i, dtype=np.int64).ravel()
+        jj = np.asarray(j, dtype=np.int64).ravel()
+        keys, order = self._arc_keys
+        if ii.size == 0:
+            return np.empty(0, dtype=np.int64)
+        valid = (ii >= 0) & (ii < self.n_nodes) & (jj >= 0) & (jj < self.n_nodes)
+        q = np.where(valid, ii * self.n_nodes + jj, -1)
+        pos = np.clip(np.searchsorted(keys, q), 0, keys.shape[0] - 1)
+        found = valid & (keys[pos] == q)
+        return np.where(found, order[pos], -1).astype(np.int64)
 
     def segment_between(self, i: int, j: int) -> int:
         """Return the segment joining ``i`` and ``j``, or ``-1`` if there is none."""
@@ -424,12 +447,18 @@ class RoadNetwork:
         g = nx.Graph(name=self.name, crs=self.crs)
         for i in range(self.n_nodes):
             attrs = {k: _py(v[i]) for k, v in self.node_attrs.items()}
-            g.add_node(i, x=float(self.xy[i, 0]), y=float(self.xy[i, 1]),
-                       node_id=_py(self.node_ids[i]), **attrs)
+            g.add_node(
+                i,
+                x=float(self.xy[i, 0]),
+                y=float(self.xy[i, 1]),
+                node_id=_py(self.node_ids[i]),
+                **attrs,
+            )
         for s in range(self.n_segments):
             attrs = {k: _py(v[s]) for k, v in self.seg_attrs.items()}
-            g.add_edge(int(self.seg_u[s]), int(self.seg_v[s]),
-                       length=float(self.seg_length_m[s]), **attrs)
+            g.add_edge(
+                int(self.seg_u[s]), int(self.seg_v[s]), length=float(self.seg_length_m[s]), **attrs
+            )
         return g
 
 

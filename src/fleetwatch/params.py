@@ -38,8 +38,15 @@ __all__ = [
 T = TypeVar("T")
 
 
-def _spec(default: Any, *, lo: float | None = None, hi: float | None = None,
-          lo_open: bool = False, choices: tuple[str, ...] | None = None, doc: str = "") -> Any:
+def _spec(
+    default: Any,
+    *,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+    choices: tuple[str, ...] | None = None,
+    doc: str = "",
+) -> Any:
     meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc}
     if isinstance(default, list | tuple | dict):
         return field(default_factory=lambda: type(default)(default), metadata=meta)
@@ -52,12 +59,22 @@ class FleetParams:
 
     n_drones: int = _spec(30, lo=1, doc="number of drones")
     speed_mps: float = _spec(8.0, lo=0.0, lo_open=True, doc="constant flight speed (m/s)")
-    battery_init_min_pct: float = _spec(30.0, lo=0.0, hi=100.0, doc="initial charge, lower bound (%)")
-    battery_init_max_pct: float = _spec(90.0, lo=0.0, hi=100.0, doc="initial charge, upper bound (%)")
-    consumption_pct_per_min: float = _spec(1.68, lo=0.0, lo_open=True, doc="battery use while flying (%/min)")
-    charging_pct_per_min: float = _spec(4.8, lo=0.0, lo_open=True, doc="charging rate at a station (%/min)")
+    battery_init_min_pct: float = _spec(
+        30.0, lo=0.0, hi=100.0, doc="initial charge, lower bound (%)"
+    )
+    battery_init_max_pct: float = _spec(
+        90.0, lo=0.0, hi=100.0, doc="initial charge, upper bound (%)"
+    )
+    consumption_pct_per_min: float = _spec(
+        1.68, lo=0.0, lo_open=True, doc="battery use while flying (%/min)"
+    )
+    charging_pct_per_min: float = _spec(
+        4.8, lo=0.0, lo_open=True, doc="charging rate at a station (%/min)"
+    )
     n_charging_stations: int = _spec(2, lo=1, doc="number of charging stations")
-    charging_station_nodes: list[int] = _spec([], doc="station node ids (empty: chosen automatically)")
+    charging_station_nodes: list[int] = _spec(
+        [], doc="station node ids (empty: chosen automatically)"
+    )
 
     def __post_init__(self) -> None:
         if self.battery_init_min_pct > self.battery_init_max_pct:
@@ -70,7 +87,9 @@ class FleetParams:
 class DemandParams:
     """Parcel orders (paper IV-A)."""
 
-    order_rate_per_s: float = _spec(0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)")
+    order_rate_per_s: float = _spec(
+        0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)"
+    )
     n_parcels: int = _spec(150, lo=1, doc="number of parcels in a run")
     od_csv: str = _spec("", doc="CSV of origin,destination,release_s (empty: synthetic demand)")
 
@@ -88,11 +107,15 @@ class InformationParams:
     """Traffic-information model (paper II-B)."""
 
     beta: str = _spec("street_class", doc="β source: uniform, street_class, random or csv:PATH")
-    beta_base: float = _spec(1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)")
+    beta_base: float = _spec(
+        1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)"
+    )
     saturation_s: float = _spec(1800.0, lo=0.0, lo_open=True, doc="saturation time τ_sat (s)")
 
     def __post_init__(self) -> None:
-        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith("csv:"):
+        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith(
+            "csv:"
+        ):
             raise ConfigError(
                 f"information.beta = {self.beta!r} is unknown; use uniform, street_class, "
                 "random or csv:PATH"
@@ -135,7 +158,9 @@ class Parameters:
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"config file {p} is not valid TOML ({exc}); fix the syntax") from None
+            raise ConfigError(
+                f"config file {p} is not valid TOML ({exc}); fix the syntax"
+            ) from None
         return cls.from_dict(data, where=str(p))
 
     @classmethod
@@ -198,7 +223,7 @@ def _from_dict(cls: type[T], data: Any, *, prefix: str, where: str) -> T:
     for key in data:
         if key not in known:
             valid = ", ".join(sorted(known))
-            raise ConfigError(f"{where}: unknown key {prefix}{key!r}; valid keys here: {valid}")
+            raise ConfigError(f"{where}: unknown key '{prefix}{key}'; valid keys here: {valid}")
     kwargs: dict[str, Any] = {}
     for name, f in known.items():
         if name not in data:
@@ -229,7 +254,9 @@ def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
     elif hint is str:
         ok = isinstance(value, str)
     elif origin is list:
-        ok = isinstance(value, list) and all(isinstance(x, int) and not isinstance(x, bool) for x in value)
+        ok = isinstance(value, list) and all(
+            isinstance(x, int) and not isinstance(x, bool) for x in value
+        )
         value = list(value) if ok else value
     else:  # pragma: no cover - all fields use the types above
         ok = True
@@ -237,8 +264,11 @@ def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
         tname = getattr(hint, "__name__", str(hint))
         raise ConfigError(f"{where}: {key} = {value!r} must be of type {tname}")
     lo, hi = meta.get("lo"), meta.get("hi")
-    if lo is not None and isinstance(value, int | float):
-        if (meta.get("lo_open") and not value > lo) or value < lo:
+    if (
+        lo is not None
+        and isinstance(value, int | float)
+        and ((meta.get("lo_open") and not value > lo) or value < lo)
+    ):
             rel = ">" if meta.get("lo_open") else "≥"
             raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be {rel} {lo}")
     if hi is not None and isinstance(value, int | float) and value > hi:

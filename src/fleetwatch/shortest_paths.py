@@ -97,7 +97,11 @@ class ShortestPaths:
         src = np.asarray(sources, dtype=np.int64).ravel()
         if self._dist is not None:
             return self._dist[src]
-        return np.vstack([self.row_m(int(s)) for s in src]) if src.size else np.empty((0, self.n_nodes))
+        return (
+            np.vstack([self.row_m(int(s)) for s in src])
+            if src.size
+            else np.empty((0, self.n_nodes))
+        )
 
     @property
     def matrix_m(self) -> FloatArray:

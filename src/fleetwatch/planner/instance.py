@@ -215,7 +215,9 @@ class PlanningInstance:
         except PlanningError:
             raise
         except KeyError as exc:
-            raise PlanningError(f"{where}: missing field {exc.args[0]!r}; see docs/planner.md") from None
+            raise PlanningError(
+                f"{where}: missing field {exc.args[0]!r}; see docs/planner.md"
+            ) from None
         except (TypeError, ValueError) as exc:
             raise PlanningError(f"{where}: malformed value ({exc}); see docs/planner.md") from None
 
@@ -234,11 +236,15 @@ class PlanningInstance:
         """
         p = Path(path)
         if not p.is_file():
-            raise PlanningError(f"instance file {p} not found; write one with 'fleetwatch plan --example {p}'")
+            raise PlanningError(
+                f"instance file {p} not found; write one with 'fleetwatch plan --example {p}'"
+            )
         try:
             data = json.loads(p.read_text(encoding="utf-8"))
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-            raise PlanningError(f"instance file {p} is not valid JSON ({exc.__class__.__name__}: {exc})") from None
+            raise PlanningError(
+                f"instance file {p} is not valid JSON ({exc.__class__.__name__}: {exc})"
+            ) from None
         return cls.from_json_dict(data, where=str(p))
 
 
@@ -246,7 +252,12 @@ def _check_network(net: RoadNetwork, where: str) -> None:
     n = net.n_nodes
     if net.n_segments == 0:
         raise PlanningError(f"{where}: the network has no segments")
-    if np.any(net.seg_u < 0) or np.any(net.seg_v >= n) or np.any(net.seg_v < 0) or np.any(net.seg_u >= n):
+    if (
+        np.any(net.seg_u < 0)
+        or np.any(net.seg_v >= n)
+        or np.any(net.seg_v < 0)
+        or np.any(net.seg_u >= n)
+    ):
         raise PlanningError(f"{where}: a segment names a node outside 0..{n - 1}")
     if np.any(net.seg_u == net.seg_v):
         raise PlanningError(f"{where}: a segment is a self-loop")

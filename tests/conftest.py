@@ -1,0 +1,54 @@
+"""Shared fixtures: tiny hand-checkable networks and the location of the real data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fleetwatch.network import RoadNetwork
+
+REPO = Path(__file__).resolve().parents[1]
+SHARED_DATA = REPO.parent / "shared" / "data"
+BARCELONA = SHARED_DATA / "barcelona"
+
+
+def grid_network(rows: int, cols: int, pitch: float = 100.0) -> RoadNetwork:
+    """A rows × cols square grid with unit-free node ids ``r*cols + c``."""
+    ids = np.arange(rows * cols)
+    xy = np.stack([(ids % cols) * pitch, (ids // cols) * pitch], axis=1).astype(float)
+    u, v = [], []
+    for r in range(rows):
+        for c in range(cols):
+            i = r * cols + c
+            if c + 1 < cols:
+                u.append(i)
+                v.append(i + 1)
+            if r + 1 < rows:
+                u.append(i)
+                v.append(i + cols)
+    return RoadNetwork.from_edges(ids, xy, u, v, np.full(len(u), pitch), name=f"grid{rows}x{cols}")
+
+
+@pytest.fixture
+def square_with_diagonal() -> RoadNetwork:
+    """Four nodes on a 100 m square plus one 150 m diagonal 0–2.
+
+    Shortest 0→2 is the diagonal (150 m) rather than around the square (200 m).
+    """
+    xy = [[0, 0], [100, 0], [100, 100], [0, 100]]
+    return RoadNetwork.from_edges(
+        [10, 11, 12, 13],
+        xy,
+        [10, 11, 12, 13, 10],
+        [11, 12, 13, 10, 12],
+        [100.0, 100.0, 100.0, 100.0, 150.0],
+        name="square",
+    )
+
+
+@pytest.fixture
+def grid3() -> RoadNetwork:
+    """A 3 × 3 grid of 100 m blocks (9 nodes, 12 segments)."""
+    return grid_network(3, 3)
