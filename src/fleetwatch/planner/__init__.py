@@ -7,9 +7,9 @@
 Before any solve, drones that need none are routed on their shortest path and taken
 out of the joint problem, each with a label in ``drone_status``:
 
-- ``trivial``: already at the destination, or the budget leaves no slack for a detour
-  (budget < shortest time + the shortest arc's time: no other simple path can fit...
-  more precisely, no node off the shortest path lies inside the ellipse);
+- ``trivial``: already at the destination, or the budget leaves no room for a detour
+  (no node off the shortest path lies inside the drone's ellipse
+  ``d(O', v) + d(v, D) ≤ budget · speed``, so the shortest path is the only choice);
 - ``over_budget``: even the shortest path exceeds the budget (flown anyway: a delivery
   is never dropped, and the simulator records the overrun);
 - ``unreachable``: the destination cannot be reached (the route stays ``[origin]``).
