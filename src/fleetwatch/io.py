@@ -40,6 +40,7 @@ from fleetwatch.network import RoadNetwork
 __all__ = [
     "DEFAULT_SPEC",
     "load_network",
+    "network_from_networkx",
     "place_cache_path",
     "save_network_csv",
     "save_network_graphml",
@@ -49,17 +50,14 @@ DEFAULT_SPEC = "eixample"
 """The network used when none is given."""
 
 _FILE_HINT = (
-    "use --network path/to/edges.csv (a nodes/edges CSV pair), a .graphml file, "
-    "a .osm file or eixample"
+    "use --network path/to/edges.csv (a nodes/edges CSV pair), a .graphml file, a .osm file or eixample"
 )
 _UNKNOWN_SPEC = (
     "unknown network spec {spec!r}; use eixample, a nodes/edges CSV pair or folder, "
     "a .graphml or .osm file, or place:QUERY"
 )
 # Edge attributes of osmnx graphs that are bookkeeping or geometry, not road properties.
-_DROP_EDGE_ATTRS = frozenset(
-    {"geometry", "osmid", "reversed", "oneway", "length", "key", "id", "from", "to"}
-)
+_DROP_EDGE_ATTRS = frozenset({"geometry", "osmid", "reversed", "oneway", "length", "key", "id", "from", "to"})
 _DROP_NODE_ATTRS = frozenset({"x", "y", "osmid", "street_count", "id", "node_id"})
 
 
@@ -97,9 +95,7 @@ def load_network(spec: str = DEFAULT_SPEC, *, cache_dir: Path | None = None) -> 
     if text.lower().startswith("place:"):
         query = text[len("place:") :].strip()
         if not query:
-            raise NetworkError(
-                "place: needs a query, e.g. --network 'place:Eixample, Barcelona, Spain'"
-            )
+            raise NetworkError("place: needs a query, e.g. --network 'place:Eixample, Barcelona, Spain'")
         return _load_place(query, cache_dir)
     path = Path(text).expanduser()
     lower = path.name.lower()
@@ -132,16 +128,13 @@ def _pair_in_folder(folder: Path) -> tuple[Path, Path]:
     plain_nodes, plain_edges = folder / "nodes.csv", folder / "edges.csv"
     if plain_nodes.is_file() or plain_edges.is_file():
         return _pair_of_file(plain_nodes if plain_nodes.is_file() else plain_edges)
-    prefixes = sorted(
-        p.name[: -len("_nodes.csv")] for p in folder.glob("*_nodes.csv") if p.is_file()
-    )
+    prefixes = sorted(p.name[: -len("_nodes.csv")] for p in folder.glob("*_nodes.csv") if p.is_file())
     pairs = [x for x in prefixes if (folder / f"{x}_edges.csv").is_file()]
     if len(pairs) == 1:
         return folder / f"{pairs[0]}_nodes.csv", folder / f"{pairs[0]}_edges.csv"
     if not pairs:
         raise NetworkError(
-            f"folder {folder} holds no nodes.csv/edges.csv or X_nodes.csv/X_edges.csv pair; "
-            f"{_FILE_HINT}"
+            f"folder {folder} holds no nodes.csv/edges.csv or X_nodes.csv/X_edges.csv pair; {_FILE_HINT}"
         )
     raise NetworkError(
         f"folder {folder} holds {len(pairs)} CSV pairs ({', '.join(pairs)}); name one file, "
@@ -176,9 +169,7 @@ Row = tuple[int, list[str]]
 """A CSV data row: its line number (for messages) and its stripped fields."""
 
 
-def _read_table(
-    path: Path, required: Sequence[Sequence[str]], what: str
-) -> tuple[list[str], list[Row]]:
+def _read_table(path: Path, required: Sequence[Sequence[str]], what: str) -> tuple[list[str], list[Row]]:
     """Read a CSV file; return its lower-cased header and its numbered rows.
 
     ``required`` lists column groups; each group is a column and its accepted aliases.
@@ -198,8 +189,7 @@ def _read_table(
     columns = ",".join(g[0] for g in required)
     if not numbered:
         raise NetworkError(
-            f"{what} file {path} is empty; it needs a header line ({columns}) "
-            f"and one row per {what[:-1]}"
+            f"{what} file {path} is empty; it needs a header line ({columns}) and one row per {what[:-1]}"
         )
     header = [c.strip().lower() for c in numbered[0][1]]
     for group in required:
@@ -209,16 +199,13 @@ def _read_table(
                 f"the header must include {columns}"
             )
     if len(numbered) == 1:
-        raise NetworkError(
-            f"{what} file {path} has a header but no rows; add one row per {what[:-1]}"
-        )
+        raise NetworkError(f"{what} file {path} has a header but no rows; add one row per {what[:-1]}")
     out: list[Row] = []
     width = len(header)
     for lineno, row in numbered[1:]:
         if len(row) != width:
             raise NetworkError(
-                f"{what} file {path} line {lineno}: {len(row)} fields but the header has "
-                f"{width}; fix the row"
+                f"{what} file {path} line {lineno}: {len(row)} fields but the header has {width}; fix the row"
             )
         out.append((lineno, [c.strip() for c in row]))
     return header, out
@@ -231,9 +218,7 @@ def _col(header: list[str], *names: str) -> int:
     return -1
 
 
-def _floats(
-    path: Path, rows: list[Row], col: int, name: str, *, positive: bool
-) -> npt.NDArray[np.float64]:
+def _floats(path: Path, rows: list[Row], col: int, name: str, *, positive: bool) -> npt.NDArray[np.float64]:
     out = np.empty(len(rows), dtype=np.float64)
     for k, (lineno, fields) in enumerate(rows):
         raw = fields[col]
@@ -287,9 +272,10 @@ def _load_csv_pair(nodes_path: Path, edges_path: Path) -> RoadNetwork:
                 _floats(nodes_path, nrows, iy, "y", positive=False),
             ]
         )
-        if ilat >= 0 and ilon >= 0:
-            node_attrs["lat"] = _floats(nodes_path, nrows, ilat, "lat", positive=False)
-            node_attrs["lon"] = _floats(nodes_path, nrows, ilon, "lon", positive=False)
+        # With x/y given, lat/lon are mere attributes: no need to be complete.
+        for attr, col in (("lat", ilat), ("lon", ilon)):
+            if col >= 0:
+                node_attrs[attr] = _infer_column([f[col] for _, f in nrows])
     elif ilat >= 0 and ilon >= 0:
         lat = _floats(nodes_path, nrows, ilat, "lat", positive=False)
         lon = _floats(nodes_path, nrows, ilon, "lon", positive=False)
@@ -327,9 +313,7 @@ def _load_csv_pair(nodes_path: Path, edges_path: Path) -> RoadNetwork:
                 )
             ends[side].append(key)
     seg_attrs = {
-        name: _infer_column([f[c] for _, f in erows])
-        for c, name in enumerate(eh)
-        if c not in (iu, iv, il)
+        name: _infer_column([f[c] for _, f in erows]) for c, name in enumerate(eh) if c not in (iu, iv, il)
     }
     node_attrs.update(
         {
@@ -378,9 +362,7 @@ def _project_lonlat(
     epsg = _utm_epsg(lon, lat)
     tr = Transformer.from_crs("EPSG:4326", f"EPSG:{epsg}", always_xy=True)
     x, y = tr.transform(np.asarray(lon, dtype=np.float64), np.asarray(lat, dtype=np.float64))
-    return np.column_stack(
-        [np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)]
-    ), f"EPSG:{epsg}"
+    return np.column_stack([np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64)]), f"EPSG:{epsg}"
 
 
 def _crs_text(crs: Any) -> str | None:
@@ -406,9 +388,7 @@ def _is_geographic(crs: str, where: str) -> bool:
     try:
         return bool(CRS.from_user_input(crs).is_geographic)
     except Exception:  # pyproj raises CRSError (and others for odd input)
-        raise NetworkError(
-            f"{where}: unknown crs {crs!r}; give an EPSG code such as EPSG:4326"
-        ) from None
+        raise NetworkError(f"{where}: unknown crs {crs!r}; give an EPSG code such as EPSG:4326") from None
 
 
 # ====================================================================== GraphML / networkx
@@ -435,21 +415,33 @@ def _load_graphml(path: Path) -> RoadNetwork:
         g = nx.read_graphml(path)
     except Exception as exc:  # ElementTree ParseError, NetworkXError, KeyError …
         first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        raise NetworkError(
-            f"{path} is not a readable GraphML file ({first}); fix or re-export it"
-        ) from None
+        raise NetworkError(f"{path} is not a readable GraphML file ({first}); fix or re-export it") from None
     name = str(g.graph.get("name") or path.name.removesuffix(".graphml"))
     return network_from_networkx(g, name=name, source=str(path))
 
 
-def network_from_networkx(
-    graph: Any, *, name: str = "network", source: str | None = None
-) -> RoadNetwork:
+def network_from_networkx(graph: Any, *, name: str = "network", source: str | None = None) -> RoadNetwork:
     """Convert a networkx graph (osmnx or plain) with node ``x``/``y`` to a network.
 
     Directed and multi-graphs are made undirected: all edges between two nodes, in
-    either direction, are collapsed into one segment with the shortest length.
-    A geographic ``graph['crs']`` is projected to the local UTM zone.
+    either direction, are collapsed into one segment with the shortest length (and
+    that edge's attributes). A geographic ``graph.graph['crs']`` is projected to the
+    local UTM zone; no ``crs`` means ``x``/``y`` are metres. Edges without ``length``
+    get the straight-line distance between their ends.
+
+    Parameters
+    ----------
+    graph
+        A ``networkx`` graph of any kind.
+    name
+        Name of the network.
+    source
+        What to name in error messages (default ``name``).
+
+    Returns
+    -------
+    RoadNetwork
+        The validated network.
     """
     where = source or name
     nodes = list(graph.nodes(data=True))
@@ -466,14 +458,10 @@ def network_from_networkx(
                 f"{where}: node {nid!r} has no x/y attribute; every node needs x and y coordinates"
             ) from None
         except (TypeError, ValueError):
-            raise NetworkError(
-                f"{where}: node {nid!r} has a non-numeric x/y; fix its coordinates"
-            ) from None
+            raise NetworkError(f"{where}: node {nid!r} has a non-numeric x/y; fix its coordinates") from None
     crs = _crs_text(graph.graph.get("crs"))
     node_attr_names = _common_keys((d for _, d in nodes), _DROP_NODE_ATTRS)
-    node_attrs = {
-        k: _infer_column([_scalar(d[k]) for _, d in nodes]) for k in sorted(node_attr_names)
-    }
+    node_attrs = {k: _infer_column([_scalar(d[k]) for _, d in nodes]) for k in sorted(node_attr_names)}
     xy = np.column_stack([xs, ys])
     if crs is not None and _is_geographic(crs, where):
         xy, crs = _project_lonlat(xs, ys, f"{where} (crs {crs})")
@@ -503,9 +491,7 @@ def network_from_networkx(
     edge_keys: set[str] = set()
     for _, _, d in edges:
         edge_keys.update(k for k in d if k not in _DROP_EDGE_ATTRS)
-    seg_attrs = {
-        k: _infer_column([_scalar(d.get(k, "")) for _, _, d in edges]) for k in sorted(edge_keys)
-    }
+    seg_attrs = {k: _infer_column([_scalar(d.get(k, "")) for _, _, d in edges]) for k in sorted(edge_keys)}
     if graph.is_directed() or graph.is_multigraph():
         # Both directions of a street (and osmnx's parallel edges) are one segment to a
         # drone: collapse them here, silently, so from_edges warns only on real repairs.

@@ -13,6 +13,12 @@ TOML file with :meth:`Parameters.from_toml`; sections and keys mirror the datacl
     [planning]
     detour_alpha = 0.3
 
+    [simulation]
+    strategies = ["shortest", "distributed", "decentralized", "centralized"]
+
+    [planner]
+    planner = "fast"
+
 An empty file gives the defaults. An unknown key, a value of the wrong type or out of
 range is a :class:`~fleetwatch.ConfigError` naming the key (``fleet.speed_mps``).
 """
@@ -32,8 +38,13 @@ __all__ = [
     "FleetParams",
     "InformationParams",
     "Parameters",
+    "PlannerParams",
     "PlanningParams",
+    "SimulationParams",
 ]
+
+STRATEGIES = ("shortest", "distributed", "decentralized", "centralized")
+"""The four strategies of the paper (IV-B), in Table I order."""
 
 T = TypeVar("T")
 
@@ -59,39 +70,35 @@ class FleetParams:
 
     n_drones: int = _spec(30, lo=1, doc="number of drones")
     speed_mps: float = _spec(8.0, lo=0.0, lo_open=True, doc="constant flight speed (m/s)")
-    battery_init_min_pct: float = _spec(
-        30.0, lo=0.0, hi=100.0, doc="initial charge, lower bound (%)"
-    )
-    battery_init_max_pct: float = _spec(
-        90.0, lo=0.0, hi=100.0, doc="initial charge, upper bound (%)"
-    )
-    consumption_pct_per_min: float = _spec(
-        1.68, lo=0.0, lo_open=True, doc="battery use while flying (%/min)"
-    )
-    charging_pct_per_min: float = _spec(
-        4.8, lo=0.0, lo_open=True, doc="charging rate at a station (%/min)"
-    )
+    battery_init_min_pct: float = _spec(30.0, lo=0.0, hi=100.0, doc="initial charge, lower bound (%)")
+    battery_init_max_pct: float = _spec(90.0, lo=0.0, hi=100.0, doc="initial charge, upper bound (%)")
+    consumption_pct_per_min: float = _spec(1.68, lo=0.0, lo_open=True, doc="battery use while flying (%/min)")
+    charging_pct_per_min: float = _spec(4.8, lo=0.0, lo_open=True, doc="charging rate at a station (%/min)")
     n_charging_stations: int = _spec(2, lo=1, doc="number of charging stations")
-    charging_station_nodes: list[int] = _spec(
-        [], doc="station node ids (empty: chosen automatically)"
-    )
+    charging_station_nodes: list[int] = _spec([], doc="station node ids (empty: chosen automatically)")
 
     def __post_init__(self) -> None:
         if self.battery_init_min_pct > self.battery_init_max_pct:
-            raise ConfigError(
-                "fleet.battery_init_min_pct is above fleet.battery_init_max_pct; swap them"
-            )
+            raise ConfigError("fleet.battery_init_min_pct is above fleet.battery_init_max_pct; swap them")
 
 
 @dataclass(frozen=True)
 class DemandParams:
     """Parcel orders (paper IV-A)."""
 
-    order_rate_per_s: float = _spec(
-        0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)"
-    )
+    order_rate_per_s: float = _spec(0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)")
     n_parcels: int = _spec(150, lo=1, doc="number of parcels in a run")
     od_csv: str = _spec("", doc="CSV of origin,destination,release_s (empty: synthetic demand)")
+    min_trip_m: float = _spec(1000.0, lo=0.0, doc="synthetic demand: shortest trip length (m)")
+    max_trip_m: float = _spec(3000.0, lo=0.0, lo_open=True, doc="synthetic demand: longest trip (m)")
+    activity_sigma: float = _spec(0.8, lo=0.0, doc="synthetic demand: spread of node activity (log)")
+    activity_correlation_m: float = _spec(
+        600.0, lo=0.0, lo_open=True, doc="synthetic demand: correlation length of activity (m)"
+    )
+
+    def __post_init__(self) -> None:
+        if self.min_trip_m > self.max_trip_m:
+            raise ConfigError("demand.min_trip_m is above demand.max_trip_m; swap them")
 
 
 @dataclass(frozen=True)
@@ -103,22 +110,56 @@ class PlanningParams:
 
 
 @dataclass(frozen=True)
+class SimulationParams:
+    """The fleet simulation (paper III-C, IV; see docs/simulation.md)."""
+
+    strategies: list[str] = _spec(list(STRATEGIES), doc="strategies to run, in order")
+    horizon_cap_s: float = _spec(21600.0, lo=0.0, lo_open=True, doc="stop a run at this time (s)")
+    chunk_size: int = _spec(3, lo=1, doc="most drones in one joint planner call")
+    reserve_margin_pct: float = _spec(
+        2.0, lo=0.0, hi=100.0, doc="battery kept on top of the reserve to reach a station (%)"
+    )
+    comm_tick_s: float = _spec(1.0, lo=0.0, lo_open=True, hi=1.0, doc="communication tick (s)")
+    dispatch: str = _spec("closest", choices=("closest", "fifo"), doc="parcel choice of an available drone")
+
+    def __post_init__(self) -> None:
+        for s in self.strategies:
+            if s not in STRATEGIES:
+                raise ConfigError(
+                    f"simulation.strategies: unknown strategy {s!r}; use {', '.join(STRATEGIES)}"
+                )
+        if not self.strategies:
+            raise ConfigError("simulation.strategies is empty; name at least one strategy")
+        if len(set(self.strategies)) != len(self.strategies):
+            raise ConfigError("simulation.strategies names a strategy twice; list each once")
+
+
+@dataclass(frozen=True)
+class PlannerParams:
+    """The detour planner used by the planned strategies (see docs/planner.md)."""
+
+    planner: str = _spec("fast", choices=("fast", "milp", "shortest"), doc="fast, milp or shortest")
+    timing: str = _spec("exact", choices=("exact", "paper"), doc="MILP arrival-time model")
+    time_limit_s: float = _spec(30.0, lo=0.0, lo_open=True, doc="wall-clock limit of one solve (s)")
+    mip_rel_gap: float = _spec(1e-4, lo=0.0, hi=0.999, doc="relative MILP gap to stop at")
+    threads: int = _spec(1, lo=1, doc="solver threads")
+    node_limit: int = _spec(0, lo=0, doc="branch-and-bound node limit (0: none)")
+    fallback: str = _spec("incumbent", choices=("incumbent", "paper"), doc="what to fly on a limit")
+    warm_start: bool = _spec(True, doc="start the MILP from the fast planner's routes")
+
+
+@dataclass(frozen=True)
 class InformationParams:
     """Traffic-information model (paper II-B)."""
 
     beta: str = _spec("street_class", doc="β source: uniform, street_class, random or csv:PATH")
-    beta_base: float = _spec(
-        1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)"
-    )
+    beta_base: float = _spec(1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)")
     saturation_s: float = _spec(1800.0, lo=0.0, lo_open=True, doc="saturation time τ_sat (s)")
 
     def __post_init__(self) -> None:
-        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith(
-            "csv:"
-        ):
+        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith("csv:"):
             raise ConfigError(
-                f"information.beta = {self.beta!r} is unknown; use uniform, street_class, "
-                "random or csv:PATH"
+                f"information.beta = {self.beta!r} is unknown; use uniform, street_class, random or csv:PATH"
             )
 
 
@@ -132,7 +173,7 @@ class Parameters:
         Seed of the run's ``numpy.random.Generator``.
     network
         Network spec (see :func:`fleetwatch.load_network`).
-    fleet, demand, planning, information
+    fleet, demand, planning, information, simulation, planner
         The sections.
     """
 
@@ -142,6 +183,8 @@ class Parameters:
     demand: DemandParams = field(default_factory=DemandParams)
     planning: PlanningParams = field(default_factory=PlanningParams)
     information: InformationParams = field(default_factory=InformationParams)
+    simulation: SimulationParams = field(default_factory=SimulationParams)
+    planner: PlannerParams = field(default_factory=PlannerParams)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Parameters:
@@ -158,9 +201,7 @@ class Parameters:
         try:
             data = tomllib.loads(p.read_text(encoding="utf-8"))
         except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ConfigError(
-                f"config file {p} is not valid TOML ({exc}); fix the syntax"
-            ) from None
+            raise ConfigError(f"config file {p} is not valid TOML ({exc}); fix the syntax") from None
         return cls.from_dict(data, where=str(p))
 
     @classmethod
@@ -254,9 +295,13 @@ def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
     elif hint is str:
         ok = isinstance(value, str)
     elif origin is list:
-        ok = isinstance(value, list) and all(
-            isinstance(x, int) and not isinstance(x, bool) for x in value
-        )
+        (item,) = getattr(hint, "__args__", (int,))
+        if item is str:
+            ok = isinstance(value, list) and all(isinstance(x, str) for x in value)
+        else:
+            ok = isinstance(value, list) and all(
+                isinstance(x, int) and not isinstance(x, bool) for x in value
+            )
         value = list(value) if ok else value
     else:  # pragma: no cover - all fields use the types above
         ok = True
@@ -269,8 +314,8 @@ def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
         and isinstance(value, int | float)
         and ((meta.get("lo_open") and not value > lo) or value < lo)
     ):
-            rel = ">" if meta.get("lo_open") else "≥"
-            raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be {rel} {lo}")
+        rel = ">" if meta.get("lo_open") else "≥"
+        raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be {rel} {lo}")
     if hi is not None and isinstance(value, int | float) and value > hi:
         raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be ≤ {hi}")
     choices = meta.get("choices")

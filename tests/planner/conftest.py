@@ -16,19 +16,19 @@ DATA_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "bar
 
 @pytest.fixture
 def tiny1() -> PlanningInstance:
-    """One drone, 3 × 4 grid (12 nodes, 17 segments), corner to corner, α = 0.5."""
+    """One drone, 3 × 4 grid (12 nodes, 17 segments), along the middle row, α = 0.7."""
     return tiny_grid_instance(1)
 
 
 @pytest.fixture
 def tiny2() -> PlanningInstance:
-    """Two drones on the 3 × 4 grid (0→11 and 4→3, offsets 0 and 5 s), α = 0.5."""
+    """Two drones on the 3 × 4 grid (4→7 and 0→3, offsets 0 and 5 s), α = 0.7."""
     return tiny_grid_instance(2)
 
 
 @pytest.fixture
 def tiny3() -> PlanningInstance:
-    """Three drones on the 3 × 4 grid, α = 0.5."""
+    """Three drones on the 3 × 4 grid (4→7, 0→3, 8→11), α = 0.7."""
     return tiny_grid_instance(3)
 
 

@@ -257,7 +257,7 @@ def random_cluster_instance(
     )
 
 
-_TINY_TASKS = ((0, 11), (4, 3), (8, 7), (1, 10))
+_TINY_TASKS = ((4, 7), (0, 3), (8, 11), (1, 10))
 
 
 def tiny_grid_instance(
@@ -266,7 +266,7 @@ def tiny_grid_instance(
     rows: int = 3,
     cols: int = 4,
     pitch_m: float = 100.0,
-    alpha: float = 0.5,
+    alpha: float = 0.7,
     seed: int = 0,
     t_now_s: float = 1000.0,
     speed_mps: float = 10.0,
@@ -276,9 +276,12 @@ def tiny_grid_instance(
 
     Nodes are numbered row by row (node ``r*cols + c`` at ``(c, r) × pitch_m``); every
     grid edge is a segment of ``pitch_m`` metres. Drone ``j`` flies the ``j``-th of the
-    tasks ``0→11, 4→3, 8→7, 1→10`` (on the default 3 × 4 grid: corner to opposite
-    corner, and across rows), with offset ``offsets_s[j]`` and budget
-    ``(1+α)`` × its shortest time. β is uniform ``1e-3``; the belief is drawn from
+    tasks ``4→7, 0→3, 8→11, 1→10`` (on the default 3 × 4 grid: along the middle,
+    top and bottom rows, and diagonally across), with offset ``offsets_s[j]`` and
+    budget ``(1+α)`` × its shortest time. The default ``α = 0.7`` lets a row trip
+    (300 m, budget 510 m) take one 200 m detour into a neighbouring row, so the
+    tasks are never trivial (on a grid every node inside the trip's bounding box lies
+    on *some* shortest path). β is uniform ``1e-3``; the belief is drawn from
     ``seed``: last visits uniform in ``[0, t_now_s]``, three segments never seen and
     one planned in the future.
 

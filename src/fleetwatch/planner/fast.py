@@ -50,6 +50,7 @@ import numpy.typing as npt
 from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
+from fleetwatch.shortest_paths import ShortestPaths
 
 __all__ = ["FastSettings", "solve_fast"]
 
@@ -81,15 +82,19 @@ class FastSettings:
         Beam width and per-node cap of the re-routing beam.
     max_rounds
         Coordinate-ascent rounds over the drones after the first sequential pass.
+    n_orders
+        Sequential passes with different drone orders (given, reversed, rotations);
+        the best result is kept.
     """
 
-    width: int = 64
-    cap: int = 3
-    rho_factors: tuple[float, ...] = (1.0,)
-    ls_max_arcs: int = 4
+    width: int = 256
+    cap: int = 6
+    rho_factors: tuple[float, ...] = (0.8, 1.2)
+    ls_max_arcs: int = 0
     ls_width: int = 32
     ls_cap: int = 2
     max_rounds: int = 3
+    n_orders: int = 1
 
 
 DEFAULT_SETTINGS = FastSettings()
@@ -109,17 +114,21 @@ class _Drone:
     tau: FloatArray  # (n_loc + 1, deg) arc time
     seg: IntArray  # (n_loc + 1, deg) global segment (0 where padded, masked)
     g2l: IntArray  # (n_nodes,) global -> local (-1 if pruned)
+    sp: ShortestPaths  # of the whole network (for re-routing targets)
+    speed: float
 
 
 @dataclass
 class _Values:
-    """Per-segment marginal value for one drone: ``min(r·(min(t, t_o) − b)⁺, R^max) − base``."""
+    """Per-arc table of one drone for one re-plan, stacked for a single gather.
 
-    rate: FloatArray  # padded like _Drone.seg
-    last: FloatArray
-    rmax: FloatArray
-    t_other: FloatArray
-    base: FloatArray
+    ``tab[i, c]`` holds, for the ``c``-th kept arc out of local node ``i``:
+    ``(τ, r, b, R^max, t_o, base)`` — arc time, reward rate ``βω``, last visit,
+    saturation, the other drones' earliest scan and its reward; the arc's marginal
+    value at absolute scan time ``t`` is ``min(r·(min(t, t_o) − b)⁺, R^max) − base``.
+    """
+
+    tab: FloatArray  # (n_loc + 1, deg, 6)
 
 
 def _prepare(inst: PlanningInstance, k: int) -> _Drone:
@@ -170,11 +179,13 @@ def _prepare(inst: PlanningInstance, k: int) -> _Drone:
         tau=tau_tab,
         seg=seg_tab,
         g2l=g2l,
+        sp=sp,
+        speed=v,
     )
 
 
 def _values(inst: PlanningInstance, dr: _Drone, t_other: FloatArray) -> _Values:
-    """Marginal value tables of drone ``dr`` given the others' earliest scans."""
+    """Marginal value table of drone ``dr`` given the others' earliest scans."""
     info = inst.info
     rate_s = info.beta * info.length_m
     base_s = np.where(
@@ -183,13 +194,16 @@ def _values(inst: PlanningInstance, dr: _Drone, t_other: FloatArray) -> _Values:
         0.0,
     )
     s = dr.seg
-    return _Values(
-        rate=rate_s[s],
-        last=inst.last_visit[s],
-        rmax=info.r_max[s],
-        t_other=t_other[s],
-        base=base_s[s],
+    tab = np.stack(
+        [dr.tau, rate_s[s], inst.last_visit[s], info.r_max[s], t_other[s], base_s[s]], axis=-1
     )
+    return _Values(tab=tab)
+
+
+def _gain(F: FloatArray, t_abs: FloatArray) -> FloatArray:
+    """Marginal value of arcs (rows of a ``_Values.tab`` gather) scanned at ``t_abs``."""
+    tt = np.minimum(t_abs, F[..., 4])
+    return np.minimum(F[..., 1] * np.maximum(tt - F[..., 2], 0.0), F[..., 3]) - F[..., 5]
 
 
 def _beam(
@@ -229,24 +243,23 @@ def _beam(
     done_parent: list[IntArray] = []
     lim = budget + _EPS
     t0 = dr.t0
+    head, tab = dr.head, val.tab
+    deg = head.shape[1]
+    rows_all = np.arange(max(width, 1) * deg + 1)
     while node.shape[0]:
-        H = dr.head[node]
-        T = t[:, None] + dr.tau[node]
-        rows = np.arange(node.shape[0])[:, None]
-        ok = ~vis[rows, H]
-        ok &= T + to_target[H] <= lim
-        pi, ci = np.nonzero(ok)
-        if pi.size == 0:
+        # np.take is markedly faster than fancy indexing on these small arrays.
+        H = np.take(head, node, axis=0)
+        F = np.take(tab, node, axis=0)
+        T = F[..., 0] + t[:, None]
+        ok = T + np.take(to_target, H) <= lim
+        ok &= ~vis[rows_all[: node.shape[0], None], H]
+        idx = np.flatnonzero(ok)
+        if idx.size == 0:
             break
-        hn = H[pi, ci]
-        tn = T[pi, ci]
-        nd = node[pi]
-        tt = np.minimum(t0 + tn, val.t_other[nd, ci])
-        gain = (
-            np.minimum(val.rate[nd, ci] * np.maximum(tt - val.last[nd, ci], 0.0), val.rmax[nd, ci])
-            - val.base[nd, ci]
-        )
-        rn = R[pi] + gain
+        pi = idx // deg
+        hn = np.take(H, idx)
+        tn = np.take(T, idx)
+        rn = np.take(R, pi) + _gain(np.take(F.reshape(-1, 6), idx, axis=0), tn + t0)
         fin = hn == target
         if fin.any():
             done_R.append(rn[fin])
@@ -256,20 +269,25 @@ def _beam(
             pi, hn, tn, rn = pi[keep], hn[keep], tn[keep], rn[keep]
             if pi.size == 0:
                 break
-        score = rn - rho * tn
-        # At most `cap` partial paths per end node (best scores), then `width` overall.
-        order = np.lexsort((-score, hn))
-        hs = hn[order]
-        first = np.ones(hs.shape[0], dtype=bool)
-        first[1:] = hs[1:] != hs[:-1]
-        grp_start = np.maximum.accumulate(np.where(first, np.arange(hs.shape[0]), 0))
-        sel = order[np.arange(hs.shape[0]) - grp_start < cap]
-        if sel.shape[0] > width:
-            sel = sel[np.argsort(-score[sel], kind="stable")[:width]]
-        pi, hn = pi[sel], hn[sel]
-        vis = vis[pi]
-        vis[np.arange(sel.shape[0]), hn] = True
-        node, t, R = hn, tn[sel], rn[sel]
+        if pi.shape[0] > width:
+            score = rn - rho * tn
+            # At most `cap` partial paths per end node (best scores), then `width`.
+            # One float sort does both: integer part = node, fraction = 1 − score rank.
+            lo, hi = float(score.min()), float(score.max())
+            frac = (hi - score) / (hi - lo + 1e-300) * 0.5
+            order = np.argsort(hn + frac)
+            hs = np.take(hn, order)
+            first = np.empty(hs.shape[0], dtype=bool)
+            first[0] = True
+            np.not_equal(hs[1:], hs[:-1], out=first[1:])
+            m = rows_all[: hs.shape[0]]
+            sel = order[m - np.maximum.accumulate(np.where(first, m, 0)) < cap]
+            if sel.shape[0] > width:
+                sel = sel[np.argpartition(-np.take(score, sel), width - 1)[:width]]
+            pi, hn, tn, rn = (np.take(a, sel) for a in (pi, hn, tn, rn))
+        vis = np.take(vis, pi, axis=0)
+        vis[rows_all[: pi.shape[0]], hn] = True
+        node, t, R = hn, tn, rn
         layers.append((pi, hn))
     if not done_R:
         return []
@@ -280,26 +298,23 @@ def _beam(
     out = []
     for b in best:
         path = [target]
-        idx = int(allP[b])
+        j = int(allP[b])
         for lay in range(int(allL[b]), -1, -1):
             par, nds = layers[lay]
-            path.append(int(nds[idx]))
-            idx = int(par[idx])
+            path.append(int(nds[j]))
+            j = int(par[j])
         out.append((float(allR[b]), np.array(path[::-1], dtype=np.int64)))
     return out
 
 
-def _route_value(inst: PlanningInstance, dr: _Drone, val: _Values, loc: IntArray) -> float:
+def _route_value(dr: _Drone, val: _Values, loc: IntArray) -> float:
     """Marginal value of a local route (same formula as the beam)."""
     if loc.shape[0] < 2:
         return 0.0
-    H = dr.head[loc[:-1]]
-    ci = np.argmax(H == loc[1:, None], axis=1)
     nd = loc[:-1]
-    tn = np.cumsum(dr.tau[nd, ci])
-    tt = np.minimum(dr.t0 + tn, val.t_other[nd, ci])
-    gain = np.minimum(val.rate[nd, ci] * np.maximum(tt - val.last[nd, ci], 0.0), val.rmax[nd, ci])
-    return float((gain - val.base[nd, ci]).sum())
+    ci = np.argmax(loc[1:, None] == dr.head[nd], axis=1)
+    F = val.tab[nd, ci]
+    return float(_gain(F, dr.t0 + np.cumsum(F[:, 0])).sum())
 
 
 def _route_times(dr: _Drone, loc: IntArray) -> FloatArray:
@@ -307,12 +322,11 @@ def _route_times(dr: _Drone, loc: IntArray) -> FloatArray:
     if loc.shape[0] < 2:
         return np.zeros(1)
     H = dr.head[loc[:-1]]
-    ci = np.argmax(H == loc[1:, None], axis=1)
+    ci = np.argmax(loc[1:, None] == H, axis=1)
     return np.concatenate([[0.0], np.cumsum(dr.tau[loc[:-1], ci])])
 
 
 def _local_search(
-    inst: PlanningInstance,
     dr: _Drone,
     val: _Values,
     loc: IntArray,
@@ -321,8 +335,7 @@ def _local_search(
     cfg: FastSettings,
 ) -> tuple[IntArray, float]:
     """Segment re-routing until no improving move (first improvement, left to right)."""
-    sp = inst.network.shortest_paths
-    v = inst.speed_mps
+    sp, v = dr.sp, dr.speed
     n1 = dr.head.shape[0]
     improved = True
     passes = 0
@@ -359,7 +372,7 @@ def _local_search(
                     if sub.shape[0] == span + 1 and np.array_equal(sub, loc[i : j + 1]):
                         continue
                     new = np.concatenate([loc[:i], sub, loc[j + 1 :]])
-                    nv = _route_value(inst, dr, val, new)
+                    nv = _route_value(dr, val, new)
                     if nv > value + 1e-9:
                         loc, value, improved = new, nv, True
                         times = _route_times(dr, loc)
@@ -369,7 +382,6 @@ def _local_search(
 
 
 def _plan_drone(
-    inst: PlanningInstance,
     dr: _Drone,
     val: _Values,
     current: IntArray,
@@ -377,7 +389,7 @@ def _plan_drone(
 ) -> tuple[IntArray, float]:
     """Best local route found for one drone given the others' scans (marginal value)."""
     best_loc = current
-    best_v = _route_value(inst, dr, val, current)
+    best_v = _route_value(dr, val, current)
     span = max(dr.budget, 1e-9)
     for f in cfg.rho_factors:
         rho = f * max(best_v, 0.0) / span
@@ -395,10 +407,10 @@ def _plan_drone(
             cap=cfg.cap,
         )
         if res and res[0][0] > best_v + 1e-9:
-            best_v, best_loc = _route_value(inst, dr, val, res[0][1]), res[0][1]
+            best_v, best_loc = _route_value(dr, val, res[0][1]), res[0][1]
     rho = max(best_v, 0.0) / span
     if cfg.ls_max_arcs >= 2:
-        best_loc, best_v = _local_search(inst, dr, val, best_loc, best_v, rho, cfg)
+        best_loc, best_v = _local_search(dr, val, best_loc, best_v, rho, cfg)
     return best_loc, best_v
 
 
@@ -413,6 +425,87 @@ def _scan_times(inst: PlanningInstance, routes: list[IntArray], skip: int) -> Fl
         t = inst.t_now_s + inst.drones[k].offset_s + np.cumsum(net.arc_length_m[arcs]) / inst.speed_mps
         np.minimum.at(first, arcs // 2, t)
     return first
+
+
+def _context(routes: list[IntArray], k: int) -> bytes:
+    """Key of the other drones' routes (what drone ``k``'s re-plan depends on)."""
+    return b"|".join(r.tobytes() for j, r in enumerate(routes) if j != k)
+
+
+ORDER_KEY = "given"
+
+
+def _orders(K: int, n: int, preps: list[_Drone] | None = None) -> list[list[int]]:
+    """Drone orders of the sequential pass: as given, reversed, then rotations."""
+    base = list(range(K))
+    if preps is not None and ORDER_KEY != "given":
+        key = {
+            "small_first": [p.nodes.shape[0] for p in preps],
+            "big_first": [-p.nodes.shape[0] for p in preps],
+            "late_first": [-p.t0 for p in preps],
+            "early_first": [p.t0 for p in preps],
+        }[ORDER_KEY]
+        base = sorted(base, key=lambda k: (key[k], k))
+    out = [base]
+    for cand in [base[::-1]] + [base[r:] + base[:r] for r in range(1, K)]:
+        if len(out) >= n:
+            break
+        if cand not in out:
+            out.append(cand)
+    return out
+
+
+def _ascent(
+    sub: PlanningInstance,
+    preps: list[_Drone],
+    order: list[int],
+    start: list[IntArray],
+    cfg: FastSettings,
+    memo: dict[tuple[int, bytes], IntArray],
+) -> tuple[list[IntArray], float, int]:
+    """Sequential pass in ``order``, then coordinate ascent until no gain.
+
+    ``memo`` maps (drone, the others' routes) to the route planned then: a re-plan
+    against the same context would give the same route (the search is
+    deterministic), so it is looked up instead — across orders too.
+    Returns the routes, their evaluated reward and the number of rounds.
+    """
+    K = len(preps)
+    empty = np.empty(0, dtype=np.int64)
+
+    def replan(k: int, others: list[IntArray]) -> IntArray:
+        key = (k, _context(others, k))
+        hit = memo.get(key)
+        if hit is None:
+            val = _values(sub, preps[k], _scan_times(sub, others, k))
+            loc, _ = _plan_drone(preps[k], val, preps[k].g2l[start[k]], cfg)
+            hit = memo[key] = preps[k].nodes[loc]
+        return hit
+
+    routes = [r.copy() for r in start]
+    planned = [False] * K
+    # Sequential pass: each drone against the scans of the drones planned before it.
+    for k in order:
+        routes[k] = replan(k, [r if planned[j] else empty for j, r in enumerate(routes)])
+        planned[k] = True
+    total = evaluate_routes(sub, routes)
+    rounds = 0
+    for _ in range(cfg.max_rounds if K > 1 else 0):
+        rounds += 1
+        gained = False
+        for k in order:
+            new = replan(k, routes)
+            if np.array_equal(new, routes[k]):
+                continue
+            cand = list(routes)
+            cand[k] = new
+            v = evaluate_routes(sub, cand)
+            # Strict gain only, so the ascent terminates.
+            if v > total + 1e-9 * max(1.0, abs(total)):
+                routes, total, gained = cand, v, True
+        if not gained:
+            break
+    return routes, total, rounds
 
 
 def solve_fast(
@@ -445,34 +538,15 @@ def solve_fast(
     shortest = [sp.path(d.origin, d.destination) for d in sub.drones]
     sp_value = evaluate_routes(sub, shortest) if K else 0.0
     preps = [_prepare(sub, k) for k in range(K)]
-    routes = [r.copy() for r in shortest]
-    planned = [False] * K
-    n_replans = 0
-    # Sequential pass: each drone against the scans of the drones planned before it.
-    for k in range(K):
-        others = [r if planned[j] else np.empty(0, dtype=np.int64) for j, r in enumerate(routes)]
-        val = _values(sub, preps[k], _scan_times(sub, others, k))
-        loc, _ = _plan_drone(sub, preps[k], val, preps[k].g2l[routes[k]], cfg)
-        routes[k] = preps[k].nodes[loc]
-        planned[k] = True
-        n_replans += 1
-    total = evaluate_routes(sub, routes) if K else 0.0
+    best_routes, best_total = [r.copy() for r in shortest], sp_value
     rounds = 0
-    if K > 1:
-        for _ in range(cfg.max_rounds):
-            rounds += 1
-            gained = False
-            for k in range(K):
-                val = _values(sub, preps[k], _scan_times(sub, routes, k))
-                loc, _ = _plan_drone(sub, preps[k], val, preps[k].g2l[routes[k]], cfg)
-                cand = list(routes)
-                cand[k] = preps[k].nodes[loc]
-                n_replans += 1
-                v = evaluate_routes(sub, cand)
-                if v > total + 1e-9 * max(1.0, abs(total)):
-                    routes, total, gained = cand, v, True
-            if not gained:
-                break
+    memo: dict[tuple[int, bytes], IntArray] = {}
+    for order in _orders(K, cfg.n_orders, preps) if K else []:
+        routes, total, nd = _ascent(sub, preps, order, shortest, cfg, memo)
+        rounds += nd
+        if total > best_total + 1e-9 * max(1.0, abs(best_total)):
+            best_routes, best_total = routes, total
+    routes, total = best_routes, best_total
     status = RouteStatus.HEURISTIC
     checks = validate_routes(sub, routes)
     if not all(c.ok for c in checks) or total < sp_value:
@@ -488,7 +562,7 @@ def solve_fast(
         cpu_s=time.process_time() - t_cpu,
         extra={
             "shortest_objective": sp_value,
-            "replans": n_replans,
+            "replans": len(memo),
             "rounds": rounds,
             "kept_nodes": [int(p.nodes.shape[0]) for p in preps],
         },

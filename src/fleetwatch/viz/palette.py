@@ -39,9 +39,10 @@ LEG_COLORS: dict[str, str] = {
     "deliver": OKABE_ITO["blue"],
     "pickup": OKABE_ITO["reddish_purple"],
     "charge": OKABE_ITO["orange"],
+    "charging": OKABE_ITO["orange"],
     "idle": "#7F7F7F",
 }
-"""Trajectory / drone colour by leg (``idle``: waiting at a node)."""
+"""Trajectory / drone colour by leg or state (``charging``: at a station, ``idle``: waiting)."""
 
 STRATEGY_COLORS: dict[str, str] = {
     "shortest": OKABE_ITO["black"],

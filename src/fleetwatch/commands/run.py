@@ -1,0 +1,101 @@
+"""``fleetwatch run``: simulate the strategies and print Table I (the main job)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+from fleetwatch.params import STRATEGIES
+
+__all__ = ["default_out_dir", "register", "run_command"]
+
+_EPILOG = """\
+examples:
+  fleetwatch run                                  # the paper's set-up, all four strategies
+  fleetwatch run --strategy decentralized --seed 3 --out runs/dec3
+  fleetwatch run --config my.toml --planner milp
+  fleetwatch run --network ../shared/data/barcelona/eixample_edges.csv --drones 50
+
+Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
+runs/seed0-20260101-120000. Command-line options override the config file.
+See docs/simulation.md for the model, the metrics and the run-folder layout.
+"""
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``run`` sub-command."""
+    from fleetwatch.commands.network import NETWORK_HELP
+
+    p = subparsers.add_parser(
+        "run",
+        help="simulate the fleet with each strategy and print Table I",
+        description=(
+            "Simulate a delivery fleet that collects traffic information on detours, with "
+            "the strategies shortest, distributed, decentralized (the paper's method) and "
+            "centralized on the same drones and orders; print the paper's Table I and write "
+            "a run folder (config, metrics, Parquet logs)."
+        ),
+        epilog=_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--config", metavar="FILE.toml", help="parameter file (default: the paper's values)")
+    p.add_argument("--network", metavar="SPEC", help=NETWORK_HELP + "; overrides the config")
+    p.add_argument(
+        "--strategy",
+        choices=(*STRATEGIES, "all"),
+        default=None,
+        help="one strategy, or all (default: the config's list, i.e. all four)",
+    )
+    p.add_argument("--seed", type=int, help="seed of the run (fleet, orders)")
+    p.add_argument("--drones", type=int, metavar="N", help="number of drones")
+    p.add_argument("--parcels", type=int, metavar="N", help="number of parcels")
+    p.add_argument("--planner", choices=("fast", "milp"), help="detour planner (default fast)")
+    p.add_argument("--out", metavar="DIR", help="run folder (default runs/seed<SEED>-<time>)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
+    p.set_defaults(func=run_command)
+
+
+def default_out_dir(seed: int, now: datetime | None = None) -> Path:
+    """``runs/seed<seed>-<UTC YYYYmmdd-HHMMSS>``."""
+    stamp = (now or datetime.now(UTC)).strftime("%Y%m%d-%H%M%S")
+    return Path("runs") / f"seed{seed}-{stamp}"
+
+
+def run_command(args: argparse.Namespace) -> int:
+    """Run the simulation as the options say; print Table I."""
+    from fleetwatch.params import Parameters
+    from fleetwatch.sim import run
+
+    params = Parameters.from_toml(args.config) if args.config else Parameters()
+    changes: dict[str, Any] = {}
+    if args.network is not None:
+        changes["network"] = args.network
+    if args.seed is not None:
+        changes["seed"] = args.seed
+    if args.drones is not None:
+        changes["fleet.n_drones"] = args.drones
+    if args.parcels is not None:
+        changes["demand.n_parcels"] = args.parcels
+    if args.planner is not None:
+        changes["planner.planner"] = args.planner
+    if args.strategy is not None:
+        changes["simulation.strategies"] = list(STRATEGIES) if args.strategy == "all" else [args.strategy]
+    if changes:
+        params = params.replace(**changes)
+    out = Path(args.out) if args.out else default_out_dir(params.seed)
+    progress = not args.quiet and sys.stderr.isatty()
+    t0 = time.perf_counter()
+    result = run(params, out_dir=out, progress=progress)
+    print(result.table)
+    if not args.quiet:
+        bad = {s: m["invariant_violations"] for s, m in result.metrics.items() if m["invariant_violations"]}
+        if bad:
+            print(
+                f"warning: invariant violations {bad}; see violations.txt in the run folder", file=sys.stderr
+            )
+        print(f"\nrun folder: {out}  ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    return 0

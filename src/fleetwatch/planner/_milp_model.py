@@ -1,0 +1,489 @@
+"""Array construction of the paper's MILP (eq. 2a–2j) for HiGHS.
+
+Private helper of :mod:`fleetwatch.planner.milp`; the model is documented in
+``docs/planner.md``. Everything is built from numpy arrays into one sparse matrix
+(COO triplets → CSC); there is no loop over variables, only over the drones of the
+cluster (a handful).
+
+Variables (columns), per drone ``k`` on its own pruned arcs and nodes, then per
+modelled segment ``s``:
+
+- ``x[a,k]`` binary, arc ``a`` flown by drone ``k`` (only arcs inside ``k``'s ellipse);
+- ``t[i,k]`` continuous arrival time at node ``i`` relative to ``T_curr``, bounded by
+  ``[Δt + d(O',i)/v, Δt + B − d(i,D)/v]``; ``t[O',k] = Δt`` (2d) and the upper bound
+  at ``D`` is the budget constraint (2f);
+- ``y[s]`` binary coverage; ``R[s]`` reward in ``[0, R^best_s]``; ``t_scan[s]`` for the
+  segments whose reward depends on the scan time. On a segment whose every possible
+  scan is saturated, ``R[s] = R^max_s · y[s]`` exactly, so ``R`` and ``t_scan`` are
+  substituted out (the objective weighs ``y[s]`` by ``R^max_s``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from scipy import sparse
+
+from fleetwatch.planner.instance import PlanningInstance
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+BoolArray = npt.NDArray[np.bool_]
+
+# Ellipse membership tolerance (s): budgets are often an exact multiple of block times.
+PRUNE_TOL_S = 1e-7
+
+
+@dataclass
+class DroneBlock:
+    """Columns of one drone: its kept arcs and nodes."""
+
+    arcs: IntArray  # global arc indices kept for this drone
+    x_col: int  # first x column
+    nodes: IntArray  # global node indices kept
+    t_col: int  # first t column
+    node_local: IntArray  # global node -> local index (-1 if pruned)
+    t_lb: FloatArray  # per kept node
+    t_ub: FloatArray
+    offset_s: float
+    budget_s: float
+    origin: int
+    destination: int
+
+
+@dataclass
+class MilpModel:
+    """The assembled model and the maps needed to read a solution back."""
+
+    n_cols: int
+    n_rows: int
+    cost: FloatArray
+    col_lb: FloatArray
+    col_ub: FloatArray
+    integer: BoolArray
+    matrix: sparse.csc_matrix
+    row_lb: FloatArray
+    row_ub: FloatArray
+    drones: list[DroneBlock]
+    segs: IntArray  # modelled segments
+    y_col: int
+    timed: BoolArray  # per modelled segment: has R and t_scan columns
+    r_col: IntArray  # per modelled segment: R column (-1 if substituted)
+    ts_col: IntArray  # per modelled segment: t_scan column (-1 if substituted)
+    ts_lb: FloatArray
+    ts_ub: FloatArray
+    r_best: FloatArray
+    dropped_segments: int = 0
+    info: dict[str, float] = field(default_factory=dict)
+
+
+class _Rows:
+    """Accumulates constraint rows as COO triplets."""
+
+    def __init__(self) -> None:
+        self.n = 0
+        self.r: list[IntArray] = []
+        self.c: list[IntArray] = []
+        self.v: list[FloatArray] = []
+        self.lb: list[FloatArray] = []
+        self.ub: list[FloatArray] = []
+
+    def add(
+        self,
+        n_new: int,
+        rows: IntArray,
+        cols: IntArray,
+        vals: FloatArray,
+        lb: FloatArray | float,
+        ub: FloatArray | float,
+    ) -> None:
+        """Add ``n_new`` rows; ``rows`` are local (0..n_new-1)."""
+        if n_new == 0:
+            return
+        self.r.append(np.asarray(rows, dtype=np.int64) + self.n)
+        self.c.append(np.asarray(cols, dtype=np.int64))
+        self.v.append(np.asarray(vals, dtype=np.float64))
+        self.lb.append(np.broadcast_to(np.asarray(lb, dtype=np.float64), (n_new,)).copy())
+        self.ub.append(np.broadcast_to(np.asarray(ub, dtype=np.float64), (n_new,)).copy())
+        self.n += n_new
+
+
+def prune(
+    inst: PlanningInstance, k: int
+) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+    """Ellipse of drone ``k``: kept arcs and nodes, and the node distances in seconds.
+
+    Node ``v`` is kept iff ``d(O',v) + d(v,D) ≤ B·speed``; arc ``(i,j)`` iff
+    ``d(O',i) + τ_ij + d(j,D) ≤ B`` (in time), ``j ≠ O'`` and ``i ≠ D``.
+    """
+    net = inst.network
+    d = inst.drones[k]
+    v = inst.speed_mps
+    sp = net.shortest_paths
+    d_o = sp.row_m(d.origin) / v
+    d_d = sp.row_m(d.destination) / v
+    limit = d.budget_s + PRUNE_TOL_S
+    tau = net.arc_length_m / v
+    tail, head = net.arc_tail, net.arc_head
+    keep_arc = (
+        (d_o[tail] + tau + d_d[head] <= limit) & (head != d.origin) & (tail != d.destination)
+    )
+    arcs = np.flatnonzero(keep_arc).astype(np.int64)
+    nodes = np.union1d(tail[arcs], head[arcs]).astype(np.int64)
+    return arcs, nodes, d_o, d_d
+
+
+def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
+    """Assemble the MILP of ``inst`` (every drone must have a non-empty ellipse).
+
+    Parameters
+    ----------
+    inst
+        The (sub-)instance: drones with ``origin != destination`` whose shortest path
+        fits the budget.
+    timing
+        ``paper`` (one-sided time propagation, 2e) or ``exact`` (also
+        ``t_j ≤ t_i + τ + M(1 − x)``).
+
+    Returns
+    -------
+    MilpModel
+    """
+    net = inst.network
+    speed = inst.speed_mps
+    tau_all = net.arc_length_m / speed
+    n_arcs = net.n_arcs
+
+    blocks: list[DroneBlock] = []
+    col = 0
+    pruned = []
+    for k, d in enumerate(inst.drones):
+        arcs, nodes, d_o, d_d = prune(inst, k)
+        pruned.append((arcs, d_o, d_d))
+        local = np.full(net.n_nodes, -1, dtype=np.int64)
+        local[nodes] = np.arange(nodes.shape[0])
+        t_lb = d.offset_s + d_o[nodes]
+        t_ub = d.offset_s + d.budget_s - d_d[nodes]
+        t_ub = np.maximum(t_ub, t_lb)  # guards rounding at tight nodes
+        t_lb[nodes == d.origin] = d.offset_s
+        t_ub[nodes == d.origin] = d.offset_s
+        blocks.append(
+            DroneBlock(
+                arcs=arcs,
+                x_col=col,
+                nodes=nodes,
+                t_col=col + arcs.shape[0],
+                node_local=local,
+                t_lb=t_lb,
+                t_ub=t_ub,
+                offset_s=d.offset_s,
+                budget_s=d.budget_s,
+                origin=d.origin,
+                destination=d.destination,
+            )
+        )
+        col += arcs.shape[0] + nodes.shape[0]
+
+    # ---------------------------------------------------------------- segments
+    # Per (drone, kept arc): the earliest and latest possible scan time of its segment.
+    all_arc = np.concatenate([b.arcs for b in blocks])
+    all_k = np.concatenate([np.full(b.arcs.shape[0], k) for k, b in enumerate(blocks)])
+    head_lb = np.concatenate([b.t_lb[b.node_local[net.arc_head[b.arcs]]] for b in blocks])
+    head_ub = np.concatenate([b.t_ub[b.node_local[net.arc_head[b.arcs]]] for b in blocks])
+    all_seg = all_arc // 2
+    n_seg = net.n_segments
+    seg_lo = np.full(n_seg, np.inf)
+    seg_hi = np.full(n_seg, -np.inf)
+    np.minimum.at(seg_lo, all_seg, head_lb)
+    np.maximum.at(seg_hi, all_seg, head_ub)
+    rate = inst.info.beta * inst.info.length_m
+    r_max = inst.info.r_max
+    age_off = inst.t_now_s - inst.last_visit  # reward = rate · (age_off + t_scan)
+    with np.errstate(invalid="ignore"):
+        best = np.minimum(r_max, rate * (age_off + seg_hi))
+    candidate = np.isfinite(seg_hi) & (best > 1e-9)
+    segs = np.flatnonzero(candidate).astype(np.int64)
+    dropped = int(np.isfinite(seg_hi).sum() - segs.shape[0])
+    n_s = segs.shape[0]
+    s_local = np.full(n_seg, -1, dtype=np.int64)
+    s_local[segs] = np.arange(n_s)
+    r_best = best[segs]
+    rate_s = rate[segs]
+    # Saturated for sure: even the earliest possible scan earns R^max.
+    saturated = rate_s * (age_off[segs] + seg_lo[segs]) >= r_max[segs] - 1e-9
+    timed = ~saturated
+    y_col = col
+    col += n_s
+    n_timed = int(timed.sum())
+    r_col = np.full(n_s, -1, dtype=np.int64)
+    ts_col = np.full(n_s, -1, dtype=np.int64)
+    r_col[timed] = col + np.arange(n_timed)
+    col += n_timed
+    ts_col[timed] = col + np.arange(n_timed)
+    col += n_timed
+    n_cols = col
+
+    # Latest useful scan time: beyond saturation a later scan earns nothing more.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_sat = np.where(rate_s > 0, r_max[segs] / np.where(rate_s > 0, rate_s, 1.0), np.inf) - age_off[segs]
+    ts_lb = seg_lo[segs]
+    ts_ub = np.maximum(np.minimum(seg_hi[segs], t_sat), ts_lb)
+
+    # ---------------------------------------------------------------- columns
+    cost = np.zeros(n_cols)
+    col_lb = np.zeros(n_cols)
+    col_ub = np.ones(n_cols)
+    integer = np.zeros(n_cols, dtype=bool)
+    for b in blocks:
+        xs = slice(b.x_col, b.x_col + b.arcs.shape[0])
+        integer[xs] = True
+        ts = slice(b.t_col, b.t_col + b.nodes.shape[0])
+        col_lb[ts] = b.t_lb
+        col_ub[ts] = b.t_ub
+    integer[y_col : y_col + n_s] = True
+    cost[y_col : y_col + n_s] = np.where(saturated, r_max[segs], 0.0)
+    cost[r_col[timed]] = 1.0
+    col_lb[r_col[timed]] = 0.0
+    col_ub[r_col[timed]] = r_best[timed]
+    col_lb[ts_col[timed]] = ts_lb[timed]
+    col_ub[ts_col[timed]] = ts_ub[timed]
+
+    rows = _Rows()
+    for b in blocks:
+        na, nn = b.arcs.shape[0], b.nodes.shape[0]
+        xc = b.x_col + np.arange(na)
+        tl = b.node_local[net.arc_tail[b.arcs]]
+        hl = b.node_local[net.arc_head[b.arcs]]
+        tau = tau_all[b.arcs]
+        # (2a–2c) flow conservation: out − in = +1 at O', −1 at D, 0 elsewhere.
+        rhs = np.zeros(nn)
+        rhs[b.node_local[b.origin]] = 1.0
+        rhs[b.node_local[b.destination]] = -1.0
+        rows.add(
+            nn,
+            np.concatenate([tl, hl]),
+            np.concatenate([xc, xc]),
+            np.concatenate([np.ones(na), -np.ones(na)]),
+            rhs,
+            rhs,
+        )
+        # Valid inequality: in-degree ≤ 1 (a simple path enters a node at most once).
+        rows.add(nn, hl, xc, np.ones(na), -np.inf, 1.0)
+        # Valid inequality: no immediate U-turn, x(i→j) + x(j→i) ≤ 1.
+        seg_of = b.arcs // 2
+        uniq, cnt = np.unique(seg_of, return_counts=True)
+        both = uniq[cnt == 2]
+        if both.size:
+            pos = np.searchsorted(seg_of, both)  # arcs are sorted: 2s then 2s+1
+            n_b = both.shape[0]
+            rows.add(
+                n_b,
+                np.concatenate([np.arange(n_b), np.arange(n_b)]),
+                np.concatenate([xc[pos], xc[pos + 1]]),
+                np.ones(2 * n_b),
+                -np.inf,
+                1.0,
+            )
+            # Valid inequality (subtour elimination on the two ends S = {u, v}):
+            # x(u→v) + x(v→u) ≤ in(v) and ≤ in(u) — a path that flies the segment both
+            # ways must have entered it from elsewhere. It removes the LP's favourite
+            # fractional structure, half a unit of flow circling on one segment.
+            for end in (net.seg_u[both], net.seg_v[both]):
+                ok = end != b.origin  # no arc enters O'; the U-turn row covers it
+                e_loc = b.node_local[end[ok]]
+                p_ok = pos[ok]
+                n_e = int(ok.sum())
+                # in(v): all kept arcs into v, gathered through a CSR over heads.
+                order = np.argsort(hl, kind="stable")
+                starts = np.searchsorted(hl[order], np.arange(nn + 1))
+                cnt_in = starts[e_loc + 1] - starts[e_loc]
+                rep = np.repeat(np.arange(n_e), cnt_in)
+                within = np.arange(int(cnt_in.sum())) - np.repeat(np.cumsum(cnt_in) - cnt_in, cnt_in)
+                in_cols = xc[order[starts[e_loc][rep] + within]]
+                rows.add(
+                    n_e,
+                    np.concatenate([np.arange(n_e), np.arange(n_e), rep]),
+                    np.concatenate([xc[p_ok], xc[p_ok + 1], in_cols]),
+                    np.concatenate([np.ones(2 * n_e), -np.ones(rep.shape[0])]),
+                    -np.inf,
+                    0.0,
+                )
+        # Valid inequality: path-length knapsack Σ τ x ≤ B.
+        rows.add(1, np.zeros(na, dtype=np.int64), xc, tau, -np.inf, b.budget_s + PRUNE_TOL_S)
+        # (2e) time propagation with a per-arc big-M from the node time bounds:
+        # t_j − t_i − M x ≥ τ − M,  M = ub_i + τ − lb_j.
+        tcol_i = b.t_col + tl
+        tcol_j = b.t_col + hl
+        m_lo = np.maximum(b.t_ub[tl] + tau - b.t_lb[hl], 0.0)
+        ar = np.arange(na)
+        rows.add(
+            na,
+            np.concatenate([ar, ar, ar]),
+            np.concatenate([tcol_j, tcol_i, xc]),
+            np.concatenate([np.ones(na), -np.ones(na), -m_lo]),
+            tau - m_lo,
+            np.inf,
+        )
+        if timing == "exact":
+            # t_j − t_i + M' x ≤ τ + M',  M' = ub_j − lb_i − τ.
+            m_hi = np.maximum(b.t_ub[hl] - b.t_lb[tl] - tau, 0.0)
+            rows.add(
+                na,
+                np.concatenate([ar, ar, ar]),
+                np.concatenate([tcol_j, tcol_i, xc]),
+                np.concatenate([np.ones(na), -np.ones(na), m_hi]),
+                -np.inf,
+                tau + m_hi,
+            )
+
+    # (2g) coverage per undirected segment: Σ_k Σ_{a ∈ s} x[a,k] − y[s] ≥ 0.
+    sl = s_local[all_seg]
+    in_model = sl >= 0
+    x_cols_all = np.concatenate([b.x_col + np.arange(b.arcs.shape[0]) for b in blocks])
+    rows.add(
+        n_s,
+        np.concatenate([sl[in_model], np.arange(n_s)]),
+        np.concatenate([x_cols_all[in_model], y_col + np.arange(n_s)]),
+        np.concatenate([np.ones(int(in_model.sum())), -np.ones(n_s)]),
+        0.0,
+        np.inf,
+    )
+    # (2h) earliest scan: t_scan[s] − t[j,k] + M x[a,k] ≤ M,  M = ub(t_scan) − lb(t_j).
+    tm = in_model.copy()
+    tm[in_model] = timed[sl[in_model]]
+    m_scan = ts_ub[sl[tm]] - head_lb[tm]
+    need = m_scan > 1e-9  # otherwise t_scan ≤ t_j holds for any t_j
+    idx = np.flatnonzero(tm)[need]
+    m_scan = m_scan[need]
+    tj_col = np.concatenate(
+        [b.t_col + b.node_local[net.arc_head[b.arcs]] for b in blocks]
+    )[idx]
+    n_h = idx.shape[0]
+    ar = np.arange(n_h)
+    rows.add(
+        n_h,
+        np.concatenate([ar, ar, ar]),
+        np.concatenate([ts_col[sl[idx]], tj_col, x_cols_all[idx]]),
+        np.concatenate([np.ones(n_h), -np.ones(n_h), m_scan]),
+        -np.inf,
+        m_scan,
+    )
+    # (2i) reward: R ≤ βω (T_curr + t_scan − B) + c (1 − y), with c ≥ 0 just large
+    # enough that R = 0 stays feasible when y = 0 even if the belief lies in the future.
+    ti = np.flatnonzero(timed)
+    rs = rate_s[ti]
+    ao = age_off[segs[ti]]
+    c = np.maximum(0.0, -rs * (ao + ts_lb[ti]))
+    n_t = ti.shape[0]
+    ar = np.arange(n_t)
+    rows.add(
+        n_t,
+        np.concatenate([ar, ar, ar]),
+        np.concatenate([r_col[ti], ts_col[ti], y_col + ti]),
+        np.concatenate([np.ones(n_t), -rs, c]),
+        -np.inf,
+        rs * ao + c,
+    )
+    # (2j) saturation, tightened: R ≤ R^best y with R^best = the best reachable reward.
+    rows.add(
+        n_t,
+        np.concatenate([ar, ar]),
+        np.concatenate([r_col[ti], y_col + ti]),
+        np.concatenate([np.ones(n_t), -r_best[ti]]),
+        -np.inf,
+        0.0,
+    )
+    # Valid inequality: R[s] ≤ Σ_{k,a∈s} r[a,k] x[a,k], r[a,k] = the best reward drone
+    # k can earn on s via a (latest arrival at a's head); stronger than R ≤ R^best y
+    # where some arcs can only be flown early.
+    r_arc = np.minimum(r_max[all_seg], rate[all_seg] * (age_off[all_seg] + head_ub))
+    r_arc = np.maximum(r_arc, 0.0)
+    weak = np.zeros(n_s, dtype=bool)
+    np.logical_or.at(weak, sl[tm], r_arc[tm] < r_best[sl[tm]] - 1e-9)
+    wt = weak & timed
+    sel = tm & wt[np.maximum(sl, 0)] & in_model
+    wl = np.full(n_s, -1, dtype=np.int64)
+    n_w = int(wt.sum())
+    wl[wt] = np.arange(n_w)
+    rows.add(
+        n_w,
+        np.concatenate([wl[sl[sel]], np.arange(n_w)]),
+        np.concatenate([x_cols_all[sel], r_col[wt]]),
+        np.concatenate([-r_arc[sel], np.ones(n_w)]),
+        -np.inf,
+        0.0,
+    )
+
+    r_all = np.concatenate(rows.r) if rows.r else np.empty(0, dtype=np.int64)
+    c_all = np.concatenate(rows.c) if rows.c else np.empty(0, dtype=np.int64)
+    v_all = np.concatenate(rows.v) if rows.v else np.empty(0)
+    matrix = sparse.csc_matrix((v_all, (r_all, c_all)), shape=(rows.n, n_cols))
+    matrix.sum_duplicates()
+    matrix.eliminate_zeros()
+    matrix.sort_indices()
+    del n_arcs, all_k
+    return MilpModel(
+        n_cols=n_cols,
+        n_rows=rows.n,
+        cost=cost,
+        col_lb=col_lb,
+        col_ub=col_ub,
+        integer=integer,
+        matrix=matrix,
+        row_lb=np.concatenate(rows.lb) if rows.lb else np.empty(0),
+        row_ub=np.concatenate(rows.ub) if rows.ub else np.empty(0),
+        drones=blocks,
+        segs=segs,
+        y_col=y_col,
+        timed=timed,
+        r_col=r_col,
+        ts_col=ts_col,
+        ts_lb=ts_lb,
+        ts_ub=ts_ub,
+        r_best=r_best,
+        dropped_segments=dropped,
+    )
+
+
+def warm_start_vector(inst: PlanningInstance, model: MilpModel, routes: list[IntArray]) -> FloatArray | None:
+    """Full column vector of ``routes`` (one per modelled drone), or ``None`` if a
+    route leaves its drone's ellipse (it cannot be expressed in the model)."""
+    net = inst.network
+    speed = inst.speed_mps
+    x = np.zeros(model.n_cols)
+    n_seg = net.n_segments
+    first = np.full(n_seg, np.inf)
+    for b, r in zip(model.drones, routes, strict=True):
+        route = np.asarray(r, dtype=np.int64)
+        if route.shape[0] < 2 or route[0] != b.origin or route[-1] != b.destination:
+            return None
+        arcs = net.arcs_between(route[:-1], route[1:])
+        if np.any(arcs < 0):
+            return None
+        pos = np.searchsorted(b.arcs, arcs)
+        pos = np.minimum(pos, b.arcs.shape[0] - 1)
+        if b.arcs.shape[0] == 0 or np.any(b.arcs[pos] != arcs):
+            return None
+        x[b.x_col + pos] = 1.0
+        t_nodes = b.t_lb.copy()  # unvisited nodes: any time in bounds is feasible
+        arrive = b.offset_s + np.concatenate([[0.0], np.cumsum(net.arc_length_m[arcs]) / speed])
+        loc = b.node_local[route]
+        if np.any(loc < 0):
+            return None
+        t_nodes[loc] = np.clip(arrive, b.t_lb[loc], b.t_ub[loc])
+        x[b.t_col : b.t_col + b.nodes.shape[0]] = t_nodes
+        np.minimum.at(first, arcs // 2, arrive[1:])
+    segs = model.segs
+    t_first = first[segs]
+    rate = inst.info.beta[segs] * inst.info.length_m[segs]
+    reward = np.minimum(model.r_best, rate * (inst.t_now_s - inst.last_visit[segs] + t_first))
+    reward = np.where(np.isfinite(t_first), np.maximum(reward, 0.0), 0.0)
+    y = reward > 1e-9
+    x[model.y_col : model.y_col + segs.shape[0]] = y
+    ti = np.flatnonzero(model.timed)
+    ts = np.where(np.isfinite(t_first[ti]), t_first[ti], model.ts_lb[ti])
+    x[model.ts_col[ti]] = np.clip(ts, model.ts_lb[ti], model.ts_ub[ti])
+    x[model.r_col[ti]] = np.where(y[ti], reward[ti], 0.0)
+    return x
