@@ -32,22 +32,26 @@ def line4() -> RoadNetwork:
 
 
 @pytest.fixture(scope="module")
-def grid5() -> RoadNetwork:
-    """A 5 × 5 grid of 200 m blocks (25 nodes, 40 segments)."""
-    return grid_network(5, 5, 200.0)
+def grid6() -> RoadNetwork:
+    """A 6 × 6 grid of 150 m blocks (36 nodes, 60 segments).
+
+    Going round a block adds 300 m, so trips of 1,000–1,500 m (budget +300–450 m at
+    α = 0.3) have real detours to choose from.
+    """
+    return grid_network(6, 6, 150.0)
 
 
 @pytest.fixture
 def small_params() -> Parameters:
-    """3 drones, 5 parcels, trips of 400–1,200 m (fit the 5 × 5 grid), uniform β."""
+    """3 drones, 5 parcels, trips of 1,000–1,500 m (fit the 6 × 6 grid), random β."""
     return Parameters().replace(
         **{
             "seed": 11,
-            "network": "grid5x5",
+            "network": "grid6x6",
             "fleet.n_drones": 3,
             "demand.n_parcels": 5,
-            "demand.min_trip_m": 400.0,
-            "demand.max_trip_m": 1200.0,
-            "information.beta": "uniform",
+            "demand.min_trip_m": 1000.0,
+            "demand.max_trip_m": 1500.0,
+            "information.beta": "random",
         }
     )

@@ -32,9 +32,7 @@ def _line_params(tmp_path: Path, **extra: object) -> Parameters:
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
-def test_one_parcel_on_a_line_is_hand_checked(
-    tmp_path: Path, line4: RoadNetwork, strategy: str
-) -> None:
+def test_one_parcel_on_a_line_is_hand_checked(tmp_path: Path, line4: RoadNetwork, strategy: str) -> None:
     """One drone, one parcel 0→3 on a 4-node line: times, gain, AoI, battery by hand.
 
     The line has a single path, so every strategy flies it: pickup after 12.5 s per
@@ -84,21 +82,21 @@ def test_low_battery_drone_charges_first(tmp_path: Path, line4: RoadNetwork) -> 
     t_start = ev["time_s"][ev["kind"].index("charge_start")]
     t_stop = ev["time_s"][ev["kind"].index("charge_end")]
     traj = r.tables["trajectory"]
-    b_arrive = traj["battery_pct"][len([x for x in traj["leg"] if x == "charge"]) - 1] if (
-        "charge" in traj["leg"]
-    ) else 10.0
+    # Charge at the battery it arrives with (10 % if it starts on a station).
+    on_way = [b for b, leg in zip(traj["battery_pct"], traj["leg"], strict=True) if leg == "charge"]
+    b_arrive = on_way[-1] if on_way else 10.0
     assert t_stop - t_start == pytest.approx(60.0 * (100.0 - b_arrive) / 4.8)
     assert ev["node"][ev["kind"].index("charge_start")] in (1, 2)
     assert r.metrics["parcels_delivered"] == 1
 
 
-def test_small_scenario_all_strategies(grid5: RoadNetwork, small_params: Parameters) -> None:
-    """3 drones, 5 parcels on a 5×5 grid: all delivered within budget, calls as designed.
+def test_small_scenario_all_strategies(grid6: RoadNetwork, small_params: Parameters) -> None:
+    """3 drones, 5 parcels on a 6×6 grid: all delivered within budget, calls as designed.
 
     shortest: no calls, zero delay; distributed: one call per pickup; decentralized:
     at least one per pickup; centralized: at least one per pickup, chunks ≤ 3.
     """
-    res = {s: simulate(small_params, s, network=grid5, strict=True) for s in STRATEGIES}
+    res = {s: simulate(small_params, s, network=grid6, strict=True) for s in STRATEGIES}
     for s, r in res.items():
         m = r.metrics
         assert m["parcels_delivered"] == 5, s
@@ -113,6 +111,14 @@ def test_small_scenario_all_strategies(grid5: RoadNetwork, small_params: Paramet
     assert res["centralized"].metrics["planner_calls"] >= 5
     assert max(res["centralized"].tables["planner_calls"]["k"]) <= 3
     assert set(res["distributed"].tables["planner_calls"]["trigger"]) == {"pickup"}
+    for s in ("distributed", "decentralized", "centralized"):
+        calls = res[s].tables["planner_calls"]
+        assert "heuristic" in calls["status"], s  # the fast planner really planned
+        # On its own instance a plan is never worth less than the shortest paths.
+        assert all(
+            o >= b - 1e-9 for o, b in zip(calls["objective"], calls["objective_shortest"], strict=True)
+        )
+    assert res["distributed"].metrics["delivery_delay_pct"] > 0.0  # detours were flown
     assert set(res["centralized"].tables["planner_calls"]["trigger"]) == {"centralized"}
     # Paired runs: the same fleet and the same orders for every strategy.
     for name in ("drones",):
@@ -122,10 +128,10 @@ def test_small_scenario_all_strategies(grid5: RoadNetwork, small_params: Paramet
         assert all(r.tables["parcels"][col] == res["shortest"].tables["parcels"][col] for r in res.values())
 
 
-def test_same_seed_same_run(grid5: RoadNetwork, small_params: Parameters) -> None:
+def test_same_seed_same_run(grid6: RoadNetwork, small_params: Parameters) -> None:
     """Same seed ⇒ identical metrics and logs (timings aside); another seed differs."""
-    a = simulate(small_params, "decentralized", network=grid5)
-    b = simulate(small_params, "decentralized", network=grid5)
+    a = simulate(small_params, "decentralized", network=grid6)
+    b = simulate(small_params, "decentralized", network=grid6)
     assert {k: v for k, v in a.metrics.items() if k not in VOLATILE} == {
         k: v for k, v in b.metrics.items() if k not in VOLATILE
     }
@@ -133,37 +139,38 @@ def test_same_seed_same_run(grid5: RoadNetwork, small_params: Parameters) -> Non
         for col, values in table.items():
             if col in ("cpu_s", "wall_s"):
                 continue
-            assert np.array_equal(np.asarray(values), np.asarray(b.tables[name][col]), equal_nan=True) if (
-                np.asarray(values).dtype.kind == "f"
-            ) else values == b.tables[name][col], (name, col)
-    c = simulate(small_params.replace(seed=12), "decentralized", network=grid5)
+            assert (
+                np.array_equal(np.asarray(values), np.asarray(b.tables[name][col]), equal_nan=True)
+                if (np.asarray(values).dtype.kind == "f")
+                else values == b.tables[name][col]
+            ), (name, col)
+    c = simulate(small_params.replace(seed=12), "decentralized", network=grid6)
     assert c.tables["parcels"]["origin"] != a.tables["parcels"]["origin"]
 
 
-def test_decentralized_without_range_is_distributed(
-    grid5: RoadNetwork, small_params: Parameters
-) -> None:
+def test_decentralized_without_range_is_distributed(grid6: RoadNetwork, small_params: Parameters) -> None:
     """With R_c = 0 only drones at the same spot link; then decentralized is distributed.
 
-    In this run two drones meet only while not delivering (at a station), so beliefs
-    merge but no joint replan happens, and every other metric equals distributed's.
+    In this run two drones only share their start node at t = 0, when every belief is
+    still empty: the merge changes nothing, no joint replan happens, and every other
+    metric equals distributed's.
     """
     p = small_params.replace(**{"planning.comm_range_m": 0.0})
-    d = simulate(p, "distributed", network=grid5, strict=True)
-    c = simulate(p, "decentralized", network=grid5, strict=True)
+    d = simulate(p, "distributed", network=grid6, strict=True)
+    c = simulate(p, "decentralized", network=grid6, strict=True)
     keys = set(d.metrics) - VOLATILE - {"largest_cluster"}
     assert set(c.tables["planner_calls"]["trigger"]) == {"pickup"}
     assert {k: d.metrics[k] for k in keys} == {k: c.metrics[k] for k in keys}
 
 
-def test_merges_replan_jointly(grid5: RoadNetwork, small_params: Parameters) -> None:
+def test_merges_replan_jointly(grid6: RoadNetwork, small_params: Parameters) -> None:
     """With a range covering half the grid, joins trigger merge events and joint calls.
 
     Every merge-triggered call plans only drones that are delivering, at most
     ``chunk_size`` of them, and the event's cluster has ≥ 2 drones.
     """
     p = small_params.replace(**{"planning.comm_range_m": 500.0, "demand.n_parcels": 8})
-    r = simulate(p, "decentralized", network=grid5, strict=True)
+    r = simulate(p, "decentralized", network=grid6, strict=True)
     ev, calls = r.tables["events"], r.tables["planner_calls"]
     merges = [c for c, k in zip(ev["cluster"], ev["kind"], strict=True) if k == "merge"]
     assert merges and all(len(c.split(";")) >= 2 for c in merges)
@@ -172,24 +179,24 @@ def test_merges_replan_jointly(grid5: RoadNetwork, small_params: Parameters) -> 
     assert r.metrics["largest_cluster"] >= 2
 
 
-def test_chunk_size_one(grid5: RoadNetwork, small_params: Parameters) -> None:
+def test_chunk_size_one(grid6: RoadNetwork, small_params: Parameters) -> None:
     """Centralized with chunk size 1 plans every drone in its own call."""
     p = small_params.replace(**{"simulation.chunk_size": 1})
-    r = simulate(p, "centralized", network=grid5, strict=True)
+    r = simulate(p, "centralized", network=grid6, strict=True)
     assert set(r.tables["planner_calls"]["k"]) == {1}
     assert r.metrics["parcels_delivered"] == 5
 
 
-def test_horizon_cap_is_reported(grid5: RoadNetwork, small_params: Parameters) -> None:
+def test_horizon_cap_is_reported(grid6: RoadNetwork, small_params: Parameters) -> None:
     """A cap below the run's length stops it and says so."""
-    r = simulate(small_params.replace(**{"simulation.horizon_cap_s": 60.0}), "shortest", network=grid5)
+    r = simulate(small_params.replace(**{"simulation.horizon_cap_s": 60.0}), "shortest", network=grid6)
     assert r.metrics["horizon_cap_hit"] and r.metrics["horizon_s"] == 60.0
     assert r.metrics["parcels_delivered"] < 5
     assert max(r.tables["trajectory"]["t_end_s"], default=0.0) <= 60.0
 
 
 def test_invariant_violation_is_fatal_when_strict(
-    monkeypatch: pytest.MonkeyPatch, grid5: RoadNetwork, small_params: Parameters
+    monkeypatch: pytest.MonkeyPatch, grid6: RoadNetwork, small_params: Parameters
 ) -> None:
     """A planner route that does not start at the drone's node is an invariant error.
 
@@ -206,12 +213,14 @@ def test_invariant_violation_is_fatal_when_strict(
 
     monkeypatch.setattr("fleetwatch.sim.simulator.plan", bad_plan)
     with pytest.raises(SimulationInvariantError, match="does not start"):
-        simulate(small_params, "distributed", network=grid5, strict=True)
+        simulate(small_params, "distributed", network=grid6, strict=True)
 
 
-def test_fifo_dispatch_runs(grid5: RoadNetwork, small_params: Parameters) -> None:
+def test_fifo_dispatch_runs(grid6: RoadNetwork, small_params: Parameters) -> None:
     """The fifo dispatch rule also delivers every parcel."""
-    r = simulate(small_params.replace(**{"simulation.dispatch": "fifo"}), "shortest", network=grid5, strict=True)
+    r = simulate(
+        small_params.replace(**{"simulation.dispatch": "fifo"}), "shortest", network=grid6, strict=True
+    )
     assert r.metrics["parcels_delivered"] == 5
 
 

@@ -14,6 +14,7 @@ planner: the tests only need trajectories that are consistent with the network.
 
 from __future__ import annotations
 
+import itertools
 import json
 from pathlib import Path
 from typing import Any
@@ -69,7 +70,7 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
     def fly(d: int, path: np.ndarray, leg: str, p: int, t0: float) -> float:
         t = t0
         first = len(rows)
-        for a, b in zip(path[:-1], path[1:], strict=True):
+        for a, b in itertools.pairwise(path):
             s = net.segment_between(int(a), int(b))
             dt = float(net.seg_length_m[s]) / SPEED
             bat[d] -= CONS * dt / 60.0

@@ -24,7 +24,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--strategy", default=None, help="strategy (default: decentralized if present)")
     p.add_argument("--out", metavar="FILE", default=None,
                    help="FILE.mp4 or FILE.gif (default: RUN_DIR/<strategy>.mp4, .gif without ffmpeg)")
-    p.add_argument("--fps", type=float, default=10.0, help="frames per second (default 10)")
+    p.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
     p.add_argument("--speed", type=float, default=30.0,
                    help="simulated seconds per video second (default 30)")
     p.add_argument("--max-frames", type=int, default=600,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 import time
 from datetime import UTC, datetime
 from pathlib import Path
@@ -33,11 +34,12 @@ def register(subparsers: Any) -> None:
     p = subparsers.add_parser(
         "run",
         help="simulate the fleet with each strategy and print Table I",
-        description=(
+        description=textwrap.fill(
             "Simulate a delivery fleet that collects traffic information on detours, with "
             "the strategies shortest, distributed, decentralized (the paper's method) and "
             "centralized on the same drones and orders; print the paper's Table I and write "
-            "a run folder (config, metrics, Parquet logs)."
+            "a run folder (config, metrics, Parquet logs).",
+            width=88,
         ),
         epilog=_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,

@@ -1,3 +1,4 @@
+# mypy: disable-error-code="import-untyped"
 """Report of a sweep: statistics tables (CSV, Markdown, LaTeX) and plots.
 
 :func:`build_report` reads a results store and writes into ``OUT``:
@@ -160,8 +161,15 @@ def markdown_table(
 def _tex_escape(text: str) -> str:
     # Backslashes first, through a placeholder, so their braces are not escaped again.
     text = text.replace("\\", "\0")
-    for a, b in (("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"), ("$", r"\$"),
-                 ("{", r"\{"), ("}", r"\}")):
+    for a, b in (
+        ("&", r"\&"),
+        ("%", r"\%"),
+        ("_", r"\_"),
+        ("#", r"\#"),
+        ("$", r"\$"),
+        ("{", r"\{"),
+        ("}", r"\}"),
+    ):
         text = text.replace(a, b)
     return text.replace("\0", r"\textbackslash{}")
 
@@ -261,7 +269,7 @@ def _comparisons_md(comp: pd.DataFrame, keys: Sequence[str], confidence: float) 
             lo, hi = t["diff_ci_low"], t["diff_ci_high"]
             ci = f" [{_fmt(metric, lo)}, {_fmt(metric, hi)}]" if not math.isnan(lo) else ""
             tp = _p(t["p_value"]) if not math.isnan(t["p_value"]) else f"– ({t['method']})"
-            wp = _p(w["p_value"]) + f" ({w['method']})" if not math.isnan(w["p_value"]) else f"– ({w['method']})"
+            wp = (_p(w["p_value"]) if not math.isnan(w["p_value"]) else "–") + f" ({w['method']})"
             out.append(
                 f"| {METRIC_LABELS.get(metric, metric)} | {int(t['n_pairs'])} | {_fmt(metric, t['mean_a'])} "
                 f"| {_fmt(metric, t['mean_b'])} | {_fmt(metric, t['mean_diff'])}{ci} | {tp} | {wp} |"
@@ -297,15 +305,18 @@ def _plot_vs_param(
     sel = summary[summary["metric"] == metric]
     others = [k for k in keys if k != param]
     xs_all = list(dict.fromkeys(sel[param]))
-    numeric = all(isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool)
-                  for x in xs_all)
+    numeric = all(
+        isinstance(x, int | float | np.integer | np.floating) and not isinstance(x, bool) for x in xs_all
+    )
     if numeric:
         xs_all = sorted(xs_all)
     pos = {x: (float(x) if numeric else float(i)) for i, x in enumerate(xs_all)}
     fig = _figure(5.5, 3.6)
     ax = fig.subplots()
-    groups = sel.groupby([*others, "strategy"], sort=False, dropna=False) if others else sel.groupby(
-        "strategy", sort=False
+    groups = (
+        sel.groupby([*others, "strategy"], sort=False, dropna=False)
+        if others
+        else sel.groupby("strategy", sort=False)
     )
     for gkey, g in groups:
         gvals = gkey if isinstance(gkey, tuple) else (gkey,)
@@ -324,7 +335,7 @@ def _plot_vs_param(
             label=label,
             color=_color(strategy) if not others else None,
         )
-    if not numeric:
+    if not numeric or len(xs_all) <= 12:  # tick exactly the swept values
         ax.set_xticks([pos[x] for x in xs_all], [str(x) for x in xs_all])
     ax.set_xlabel(param)
     ax.set_ylabel(METRIC_LABELS.get(metric, metric))
@@ -351,11 +362,12 @@ def _plot_strategies(summary: pd.DataFrame, metrics: Sequence[str], path: Path, 
             capsize=4,
             color=[_color(s) or "grey" for s in strategies],
         )
-        ax.set_xticks(range(len(strategies)), [_NAMES.get(s, s).split(" ")[0] for s in strategies],
-                      fontsize=8)
+        ax.set_xticks(
+            range(len(strategies)), [_NAMES.get(s, s).split(" ")[0] for s in strategies], fontsize=8
+        )
         ax.set_title(METRIC_LABELS.get(m, m), fontsize=9)
         ax.grid(axis="y", alpha=0.3)
-    for ax in axes[len(metrics):]:
+    for ax in axes[len(metrics) :]:
         ax.set_visible(False)
     fig.suptitle(f"Mean ± {100 * confidence:g} % CI over seeds", fontsize=10)
     fig.savefig(path, dpi=120)
@@ -417,7 +429,8 @@ def build_report(
         "that finished; – where undefined.\n\n"
     )
     files.table_md.write_text(note + "\n".join(md_tables), encoding="utf-8")
-    files.table_tex.write_text("% requires \\usepackage{booktabs}\n" + "\n".join(tex_tables), encoding="utf-8")
+    tex = "% requires \\usepackage{booktabs}\n" + "\n".join(tex_tables)
+    files.table_tex.write_text(tex, encoding="utf-8")
 
     if plots and not summary.empty:
         if keys:
@@ -466,19 +479,36 @@ def _report_md(
         f"- seeds: {len(seeds)} ({', '.join(str(s) for s in seeds[:20])}{' …' if len(seeds) > 20 else ''})",
         f"- parameter points vary in: {', '.join(keys) if keys else 'nothing (one point)'}",
     ]
-    versions = sorted(str(v) for v in df["fleetwatch_version"].dropna().unique()) if "fleetwatch_version" in df else []
+    versions = (
+        sorted(str(v) for v in df["fleetwatch_version"].dropna().unique())
+        if "fleetwatch_version" in df
+        else []
+    )
     if versions:
         lines.append(f"- fleetwatch version: {', '.join(versions)}")
-    lines += ["", "## Table I", "", note + "\n".join(md_tables), "## Paired comparisons on common seeds", "",
-              "Differences are first − second strategy, over the seeds both finished at the point. "
-              "Both tests are two-sided; the Wilcoxon column names how its p-value was computed.", "",
-              _comparisons_md(comp, keys, confidence)]
+    lines += [
+        "",
+        "## Table I",
+        "",
+        note + "\n".join(md_tables),
+        "## Paired comparisons on common seeds",
+        "",
+        "Differences are first − second strategy, over the seeds both finished at the point. "
+        "Both tests are two-sided; the Wilcoxon column names how its p-value was computed.",
+        "",
+        _comparisons_md(comp, keys, confidence),
+    ]
     if files.plots:
         lines += ["## Plots", ""]
         lines += [f"![{p.stem}](plots/{p.name})" for p in files.plots]
         lines.append("")
     if not bad.empty:
-        lines += ["## Runs without a result", "", "| run | strategy | status | point | error |", "|---|---|---|---|---|"]
+        lines += [
+            "## Runs without a result",
+            "",
+            "| run | strategy | status | point | error |",
+            "|---|---|---|---|---|",
+        ]
         for r in bad.itertuples(index=False):
             err = str(getattr(r, "error", "")).replace("|", "\\|")
             lines.append(f"| {r.run_id} | {r.strategy} | {r.status} | {getattr(r, 'point', '')} | {err} |")

@@ -23,7 +23,9 @@ sweep point, so the same sweep gives the same results (up to the timing columns)
 
 The function that performs one run is pluggable (``run_fn(params, strategy) ->
 metrics``); the default, :func:`simulate_metrics`, runs the simulator. It must be
-importable by name (a module-level function) for the worker processes.
+importable by name (a module-level function) for the worker processes. As with any
+``multiprocessing`` program, a script that calls :func:`run_sweep` must do so under
+``if __name__ == "__main__":`` (workers import the main module).
 """
 
 from __future__ import annotations
@@ -282,8 +284,8 @@ def _progress_bar(total: int, initial: int, *, enabled: bool) -> _Bar:
     return _Bar(total, initial, enabled)
 
 
-class _Stop(BaseException):
-    """SIGTERM received: stop the sweep (finished results are already stored)."""
+class _Stop(KeyboardInterrupt):
+    """SIGTERM received: stop the sweep like Ctrl-C (finished results are already stored)."""
 
 
 @contextmanager
@@ -335,7 +337,12 @@ def _exit_text(code: int | None) -> str:
         except ValueError:
             name = f"signal {-code}"
         return f"worker process was killed by {name} before writing a result"
-    return f"worker process ended with exit code {code} before writing a result"
+    # A script that starts a sweep without a main guard is re-run by every worker
+    # (multiprocessing imports the main module) and exits there: say so.
+    return (
+        f"worker process ended with exit code {code} before writing a result (a script that "
+        "starts a sweep must guard it with: if __name__ == '__main__')"
+    )
 
 
 def _run_local(
@@ -365,7 +372,8 @@ def _run_local(
                     running[proc.sentinel] = (proc, spec, time.monotonic(), _now())
                 ready = mp.connection.wait(list(running), timeout=_POLL_S)
                 for sentinel in ready:
-                    proc, spec, t0, started = running.pop(int(sentinel))  # type: ignore[call-overload]
+                    assert isinstance(sentinel, int)  # wait() returns the sentinels given
+                    proc, spec, t0, started = running.pop(sentinel)
                     proc.join()
                     status = _status_of(out, spec.run_id)
                     if status is None:
@@ -490,10 +498,8 @@ def _run_ray(
                             if now - t0 > timeout_s:
                                 ray.cancel(ref, force=True)
                                 del flight[ref]
-                                store.write_row(
-                                    out,
-                                    _crash_row(spec, f"run timed out after {timeout_s:g} s", started, now - t0),
-                                )
+                                why = f"run timed out after {timeout_s:g} s"
+                                store.write_row(out, _crash_row(spec, why, started, now - t0))
                                 outcome.count("crashed")
                                 bar.update(outcome)
             finally:
@@ -502,4 +508,3 @@ def _run_ray(
     finally:
         if started_here:
             ray.shutdown()
-

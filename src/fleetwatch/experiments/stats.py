@@ -1,3 +1,4 @@
+# mypy: disable-error-code="import-untyped"
 """Statistics over seeds: means with confidence intervals, paired strategy comparisons.
 
 - :func:`mean_ci`: mean and two-sided Student-t confidence interval,
@@ -238,10 +239,24 @@ def summarize(
     rows: list[dict[str, Any]] = []
     mcols = _metric_columns(df, metrics)
     if ok.empty:
-        return pd.DataFrame(columns=[*keys, "strategy", "metric", "n", "mean", "std", "ci_low",
-                                     "ci_high", "ci_half_width", "seeds"])
-    groups = ok.groupby([*keys, "strategy"], sort=False, dropna=False) if keys else ok.groupby(
-        "strategy", sort=False
+        return pd.DataFrame(
+            columns=[
+                *keys,
+                "strategy",
+                "metric",
+                "n",
+                "mean",
+                "std",
+                "ci_low",
+                "ci_high",
+                "ci_half_width",
+                "seeds",
+            ]
+        )
+    groups = (
+        ok.groupby([*keys, "strategy"], sort=False, dropna=False)
+        if keys
+        else ok.groupby("strategy", sort=False)
     )
     order = {s: i for i, s in enumerate(_strategy_order(ok["strategy"]))}
     for gkey, g in groups:
@@ -312,7 +327,8 @@ def paired_comparisons(
     mcols = _metric_columns(df, metrics)
     pair_list = list(pairs) if pairs is not None else default_pairs(ok["strategy"]) if not ok.empty else []
     rows: list[dict[str, Any]] = []
-    groups = ok.groupby(keys, sort=False, dropna=False) if keys else [((), ok)]
+    # Points in sorted order, so that reports list them the same way every time.
+    groups = ok.groupby(keys, sort=True, dropna=False) if keys else [((), ok)]
     for gkey, g in groups:
         gvals = gkey if isinstance(gkey, tuple) else (gkey,)
         point = dict(zip(keys, gvals, strict=True))
@@ -343,11 +359,31 @@ def paired_comparisons(
                 }
                 for t in paired_tests(xa, xb):
                     rows.append(
-                        {**base, "test": t.test, "method": t.method, "statistic": t.statistic,
-                         "p_value": t.p_value}
+                        {
+                            **base,
+                            "test": t.test,
+                            "method": t.method,
+                            "statistic": t.statistic,
+                            "p_value": t.p_value,
+                        }
                     )
-    columns = [*keys, "a", "b", "metric", "n_pairs", "seeds", "mean_a", "mean_b", "mean_diff",
-               "diff_ci_low", "diff_ci_high", "test", "method", "statistic", "p_value"]
+    columns = [
+        *keys,
+        "a",
+        "b",
+        "metric",
+        "n_pairs",
+        "seeds",
+        "mean_a",
+        "mean_b",
+        "mean_diff",
+        "diff_ci_low",
+        "diff_ci_high",
+        "test",
+        "method",
+        "statistic",
+        "p_value",
+    ]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -355,4 +391,3 @@ def _by_seed(g: pd.DataFrame, metric: str) -> pd.Series:
     """Metric per seed (NaN dropped); a seed run twice at one point keeps its first run."""
     s = g[["seed", metric]].dropna().drop_duplicates(subset="seed", keep="first")
     return pd.Series(s[metric].to_numpy(dtype=float), index=s["seed"].to_numpy())
-

@@ -1,3 +1,4 @@
+# mypy: disable-error-code="import-untyped"
 """The results store of a sweep: a Parquet dataset with one file per finished run.
 
 Layout of a sweep's output folder ``OUT``::
@@ -79,6 +80,7 @@ METRICS = (
     "largest_cluster",
     "min_battery_pct",
     "budget_overruns",
+    "invariant_violations",
     "wall_s",
 )
 """Numeric metrics stored as float64 columns (NaN if the run did not finish)."""

@@ -244,9 +244,7 @@ def parse_sweep(
         raise ConfigError(f"{where}: [sweep] must be a table")
     for key in meta:
         if key not in _SWEEP_KEYS:
-            raise ConfigError(
-                f"{where}: unknown key 'sweep.{key}'; valid keys: {', '.join(_SWEEP_KEYS)}"
-            )
+            raise ConfigError(f"{where}: unknown key 'sweep.{key}'; valid keys: {', '.join(_SWEEP_KEYS)}")
         if not isinstance(meta[key], str):
             raise ConfigError(f"{where}: sweep.{key} must be a string")
     name = meta.get("name", default_name)
@@ -318,9 +316,7 @@ def _expand(
 ) -> Iterable[RunSpec]:
     """Resolve one sweep point into one run per strategy."""
     values = dict(values)
-    strategies = (
-        [values.pop("strategy")] if "strategy" in values else list(base.simulation.strategies)
-    )
+    strategies = [values.pop("strategy")] if "strategy" in values else list(base.simulation.strategies)
     for strategy in strategies:
         changes = {**values, "simulation.strategies": [strategy]}
         params = _resolve(base, changes, where, label)
@@ -356,9 +352,7 @@ def _check_key(key: str, where: str, label: str, *, allow_extra: bool) -> None:
     raise ConfigError(f"{where}: unknown key {key!r} in {label}; {hint}")
 
 
-def _normalise(
-    flat: Mapping[str, Any], where: str, label: str, *, is_grid: bool
-) -> dict[str, list[Any]]:
+def _normalise(flat: Mapping[str, Any], where: str, label: str, *, is_grid: bool) -> dict[str, list[Any]]:
     """Check keys and turn the ``seeds`` shorthand into ``seed`` values."""
     out: dict[str, list[Any]] = {}
     for key, values in flat.items():

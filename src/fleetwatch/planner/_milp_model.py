@@ -44,6 +44,7 @@ class DroneBlock:
     x_col: int  # first x column
     nodes: IntArray  # global node indices kept
     t_col: int  # first t column
+    z_col: int  # first z column (arc-time flow; -1 without it)
     node_local: IntArray  # global node -> local index (-1 if pruned)
     t_lb: FloatArray  # per kept node
     t_ub: FloatArray
@@ -110,9 +111,7 @@ class _Rows:
         self.n += n_new
 
 
-def prune(
-    inst: PlanningInstance, k: int
-) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
+def prune(inst: PlanningInstance, k: int) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
     """Ellipse of drone ``k``: kept arcs and nodes, and the node distances in seconds.
 
     Node ``v`` is kept iff ``d(O',v) + d(v,D) ≤ B·speed``; arc ``(i,j)`` iff
@@ -127,15 +126,13 @@ def prune(
     limit = d.budget_s + PRUNE_TOL_S
     tau = net.arc_length_m / v
     tail, head = net.arc_tail, net.arc_head
-    keep_arc = (
-        (d_o[tail] + tau + d_d[head] <= limit) & (head != d.origin) & (tail != d.destination)
-    )
+    keep_arc = (d_o[tail] + tau + d_d[head] <= limit) & (head != d.origin) & (tail != d.destination)
     arcs = np.flatnonzero(keep_arc).astype(np.int64)
     nodes = np.union1d(tail[arcs], head[arcs]).astype(np.int64)
     return arcs, nodes, d_o, d_d
 
 
-def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
+def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = True) -> MilpModel:
     """Assemble the MILP of ``inst`` (every drone must have a non-empty ellipse).
 
     Parameters
@@ -146,6 +143,10 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
     timing
         ``paper`` (one-sided time propagation, 2e) or ``exact`` (also
         ``t_j ≤ t_i + τ + M(1 − x)``).
+    time_flow
+        Add the arc-time flow extension (``z[a,k]`` = arrival time at ``a``'s head if
+        ``a`` is flown, else 0) and the reward rows written with it; see
+        ``docs/planner.md``. Off only to measure its effect.
 
     Returns
     -------
@@ -175,6 +176,7 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
                 x_col=col,
                 nodes=nodes,
                 t_col=col + arcs.shape[0],
+                z_col=col + arcs.shape[0] + nodes.shape[0] if time_flow else -1,
                 node_local=local,
                 t_lb=t_lb,
                 t_ub=t_ub,
@@ -184,7 +186,7 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
                 destination=d.destination,
             )
         )
-        col += arcs.shape[0] + nodes.shape[0]
+        col += arcs.shape[0] + nodes.shape[0] + (arcs.shape[0] if time_flow else 0)
 
     # ---------------------------------------------------------------- segments
     # Per (drone, kept arc): the earliest and latest possible scan time of its segment.
@@ -242,6 +244,10 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
         ts = slice(b.t_col, b.t_col + b.nodes.shape[0])
         col_lb[ts] = b.t_lb
         col_ub[ts] = b.t_ub
+        if b.z_col >= 0:
+            zs = slice(b.z_col, b.z_col + b.arcs.shape[0])
+            hz = b.node_local[net.arc_head[b.arcs]]
+            col_ub[zs] = b.t_ub[hz] - b.t_lb[hz]
     integer[y_col : y_col + n_s] = True
     cost[y_col : y_col + n_s] = np.where(saturated, r_max[segs], 0.0)
     cost[r_col[timed]] = 1.0
@@ -337,6 +343,42 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
                 -np.inf,
                 tau + m_hi,
             )
+        if b.z_col >= 0:
+            # Arc-time flow (extended formulation, valid for every feasible route):
+            # z[a] = t_head(a) when a is flown, else 0, so lb_j x ≤ z ≤ ub_j x, and at
+            # every node but D the time flowing out exceeds the time flowing in by the
+            # flown arc time (equal under exact timing, ≥ under the paper's one-sided
+            # timing, which allows waiting). Summed over any cycle this is
+            # contradictory, so the LP cannot fly fractional cycles — unlike the big-M
+            # rows (2e), whose relaxation barely restricts them.
+            zc = b.z_col + np.arange(na)
+            # Written in the lateness z' = z − lb_j x ∈ [0, (ub_j − lb_j) x] (small,
+            # well-scaled numbers): Σ_out z' − Σ_in z' − Σ_out w x (=, ≥) 0 with the
+            # arc's waste w = lb_i + τ − lb_j ≥ 0 (0 on shortest-path-tree arcs).
+            slack = b.t_ub[hl] - b.t_lb[hl]
+            rows.add(
+                na,
+                np.concatenate([ar, ar]),
+                np.concatenate([zc, xc]),
+                np.concatenate([np.ones(na), -slack]),
+                -np.inf,
+                0.0,
+            )
+            waste = np.maximum(b.t_lb[tl] + tau - b.t_lb[hl], 0.0)
+            d_loc = b.node_local[b.destination]
+            row_of = np.arange(nn) - (np.arange(nn) > d_loc)  # skip D's row
+            keep_t = tl != d_loc  # (no arc leaves D anyway)
+            keep_h = hl != d_loc
+            rows.add(
+                nn - 1,
+                np.concatenate([row_of[tl[keep_t]], row_of[hl[keep_h]], row_of[tl[keep_t]]]),
+                np.concatenate([zc[keep_t], zc[keep_h], xc[keep_t]]),
+                np.concatenate(
+                    [np.ones(int(keep_t.sum())), -np.ones(int(keep_h.sum())), -waste[keep_t]]
+                ),
+                0.0,
+                0.0 if timing == "exact" else np.inf,
+            )
 
     # (2g) coverage per undirected segment: Σ_k Σ_{a ∈ s} x[a,k] − y[s] ≥ 0.
     sl = s_local[all_seg]
@@ -357,9 +399,7 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
     need = m_scan > 1e-9  # otherwise t_scan ≤ t_j holds for any t_j
     idx = np.flatnonzero(tm)[need]
     m_scan = m_scan[need]
-    tj_col = np.concatenate(
-        [b.t_col + b.node_local[net.arc_head[b.arcs]] for b in blocks]
-    )[idx]
+    tj_col = np.concatenate([b.t_col + b.node_local[net.arc_head[b.arcs]] for b in blocks])[idx]
     n_h = idx.shape[0]
     ar = np.arange(n_h)
     rows.add(
@@ -415,6 +455,29 @@ def build_model(inst: PlanningInstance, timing: str) -> MilpModel:
         -np.inf,
         0.0,
     )
+
+    if blocks[0].z_col >= 0:
+        # Reward through the arc-time flow: R[s] ≤ Σ_{k,a∈s} (βω (T_curr − B + z[a,k]) +
+        # c[a,k] x[a,k]) with z = z' + lb_j x — exact for one visitor;
+        # c = max(0, −βω(T_curr − B + lb_j)) keeps each flown arc's term ≥ 0 where the
+        # belief lies in the future.
+        z_cols_all = np.concatenate([b.z_col + np.arange(b.arcs.shape[0]) for b in blocks])
+        seg_t = tm  # arcs of timed, modelled segments
+        tl_rows = np.full(n_s, -1, dtype=np.int64)
+        n_tt = int(timed.sum())
+        tl_rows[timed] = np.arange(n_tt)
+        rr = tl_rows[sl[seg_t]]
+        rate_a = rate[all_seg[seg_t]]
+        base_a = rate_a * age_off[all_seg[seg_t]]
+        c_a = np.maximum(0.0, -(base_a + rate_a * head_lb[seg_t]))
+        rows.add(
+            n_tt,
+            np.concatenate([np.arange(n_tt), rr, rr]),
+            np.concatenate([r_col[timed], x_cols_all[seg_t], z_cols_all[seg_t]]),
+            np.concatenate([np.ones(n_tt), -(base_a + rate_a * head_lb[seg_t] + c_a), -rate_a]),
+            -np.inf,
+            0.0,
+        )
 
     r_all = np.concatenate(rows.r) if rows.r else np.empty(0, dtype=np.int64)
     c_all = np.concatenate(rows.c) if rows.c else np.empty(0, dtype=np.int64)

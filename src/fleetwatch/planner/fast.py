@@ -56,7 +56,6 @@ __all__ = ["FastSettings", "solve_fast"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-BoolArray = npt.NDArray[np.bool_]
 
 # Feasibility slack on budgets (s): far below the validator's 1e-6 s tolerance, and
 # needed because sums of arc times are computed in a different order here.
@@ -76,25 +75,27 @@ class FastSettings:
     rho_factors
         One beam pass per factor; the opportunity cost of time is the factor times
         the value density (value per second) of the drone's best route so far.
-    ls_max_arcs
-        Longest sub-path (in arcs) the segment re-routing replaces.
-    ls_width, ls_cap
-        Beam width and per-node cap of the re-routing beam.
     max_rounds
         Coordinate-ascent rounds over the drones after the first sequential pass.
     n_orders
         Sequential passes with different drone orders (given, reversed, rotations);
         the best result is kept.
+    pool
+        Routes each beam pass adds to its drone's candidate pool (best first).
+    pair_pool
+        Candidates per drone tried in a pair move (best by marginal value).
+    max_pair_rounds
+        Pair-move rounds (each followed by coordinate ascent) per order.
     """
 
     width: int = 256
     cap: int = 6
     rho_factors: tuple[float, ...] = (0.8, 1.2)
-    ls_max_arcs: int = 0
-    ls_width: int = 32
-    ls_cap: int = 2
     max_rounds: int = 3
     n_orders: int = 1
+    pool: int = 8
+    pair_pool: int = 12
+    max_pair_rounds: int = 2
 
 
 DEFAULT_SETTINGS = FastSettings()
@@ -194,9 +195,7 @@ def _values(inst: PlanningInstance, dr: _Drone, t_other: FloatArray) -> _Values:
         0.0,
     )
     s = dr.seg
-    tab = np.stack(
-        [dr.tau, rate_s[s], inst.last_visit[s], info.r_max[s], t_other[s], base_s[s]], axis=-1
-    )
+    tab = np.stack([dr.tau, rate_s[s], inst.last_visit[s], info.r_max[s], t_other[s], base_s[s]], axis=-1)
     return _Values(tab=tab)
 
 
@@ -206,60 +205,65 @@ def _gain(F: FloatArray, t_abs: FloatArray) -> FloatArray:
     return np.minimum(F[..., 1] * np.maximum(tt - F[..., 2], 0.0), F[..., 3]) - F[..., 5]
 
 
-def _beam(
-    dr: _Drone,
-    val: _Values,
-    *,
-    start: int,
-    target: int,
-    t_start: float,
-    budget: float,
-    to_target: FloatArray,
-    forbidden: BoolArray | None,
-    rho: float,
-    width: int,
-    cap: int,
-    n_best: int = 1,
-) -> list[tuple[float, IntArray]]:
-    """Beam search for simple paths ``start → target`` (local ids) within ``budget``.
+def _top_per_group(group: IntArray, score: FloatArray, k: int, ar: IntArray) -> IntArray:
+    """Indices of the ``k`` best scores of every group (one float sort: the integer
+    part orders by group, the fraction by score, best first)."""
+    lo, hi = float(score.min()), float(score.max())
+    order = (group + (hi - score) * (0.5 / (hi - lo + 1e-300))).argsort()
+    gs = group.take(order)
+    first = np.empty(gs.shape[0], dtype=bool)
+    first[0] = True
+    np.not_equal(gs[1:], gs[:-1], out=first[1:])
+    m = ar[: gs.shape[0]]
+    return order[m - np.maximum.accumulate(np.where(first, m, 0)) < k]
 
-    ``t_start`` is the flown time at ``start``; ``budget`` bounds the flown time at
-    ``target``; ``to_target`` is a lower bound on the time from each local node to
-    ``target`` (sentinel ``inf``). Returns up to ``n_best`` completions as
-    ``(value collected after start, local node path)``, best first.
+
+def _beam(
+    dr: _Drone, val: _Values, rhos: FloatArray, width: int, cap: int, n_best: int
+) -> list[tuple[float, IntArray]]:
+    """Beam search for simple paths ``O' → D`` (local ids) within the budget.
+
+    One beam per opportunity cost in ``rhos``, run together: states carry their
+    beam's index, and the per-node ``cap`` and the ``width`` apply per beam (so the
+    per-layer numpy overhead is paid once). Returns up to ``n_best`` distinct
+    completions as ``(marginal value, local node path)``, best first.
     """
     n1 = dr.head.shape[0]
-    vis0 = np.zeros(n1, dtype=bool) if forbidden is None else forbidden.copy()
+    V = rhos.shape[0]
+    target = dr.d
+    vis0 = np.zeros(n1, dtype=bool)
     vis0[n1 - 1] = True  # sentinel: padded arcs are never feasible
-    vis0[start] = True
-    vis0[target] = False
-    node = np.array([start], dtype=np.int64)
-    t = np.array([t_start])
-    R = np.zeros(1)
-    vis = vis0[None, :]
-    layers: list[tuple[IntArray, IntArray]] = [(np.array([-1], dtype=np.int64), node)]
+    vis0[dr.o] = True
+    node = np.full(V, dr.o, dtype=np.int64)
+    var = np.arange(V, dtype=np.int64)
+    t = np.zeros(V)
+    R = np.zeros(V)
+    vis = np.repeat(vis0[None, :], V, axis=0)
+    layers: list[tuple[IntArray, IntArray]] = [(np.full(V, -1, dtype=np.int64), node)]
     done_R: list[FloatArray] = []
     done_layer: list[IntArray] = []
     done_parent: list[IntArray] = []
-    lim = budget + _EPS
+    lim = dr.budget + _EPS
     t0 = dr.t0
-    head, tab = dr.head, val.tab
+    head, tab, to_d = dr.head, val.tab, dr.to_d
     deg = head.shape[1]
-    rows_all = np.arange(max(width, 1) * deg + 1)
+    ar = np.arange(max(width, 1) * deg * V + V + 1)
+    rowoff = ar * n1  # flat offset of each state's row of `vis`
     while node.shape[0]:
         # np.take is markedly faster than fancy indexing on these small arrays.
-        H = np.take(head, node, axis=0)
-        F = np.take(tab, node, axis=0)
+        H = head.take(node, axis=0)
+        F = tab.take(node, axis=0)
         T = F[..., 0] + t[:, None]
-        ok = T + np.take(to_target, H) <= lim
-        ok &= ~vis[rows_all[: node.shape[0], None], H]
+        # Extensions that keep the budget reachable and the path simple.
+        ok = T + to_d.take(H) <= lim
+        ok &= ~vis.reshape(-1).take(rowoff[: node.shape[0], None] + H)
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
         pi = idx // deg
-        hn = np.take(H, idx)
-        tn = np.take(T, idx)
-        rn = np.take(R, pi) + _gain(np.take(F.reshape(-1, 6), idx, axis=0), tn + t0)
+        hn = H.take(idx)
+        tn = T.take(idx)
+        rn = R.take(pi) + _gain(F.reshape(-1, 6).take(idx, axis=0), tn + t0)
         fin = hn == target
         if fin.any():
             done_R.append(rn[fin])
@@ -269,41 +273,38 @@ def _beam(
             pi, hn, tn, rn = pi[keep], hn[keep], tn[keep], rn[keep]
             if pi.size == 0:
                 break
-        if pi.shape[0] > width:
-            score = rn - rho * tn
-            # At most `cap` partial paths per end node (best scores), then `width`.
-            # One float sort does both: integer part = node, fraction = 1 − score rank.
-            lo, hi = float(score.min()), float(score.max())
-            frac = (hi - score) / (hi - lo + 1e-300) * 0.5
-            order = np.argsort(hn + frac)
-            hs = np.take(hn, order)
-            first = np.empty(hs.shape[0], dtype=bool)
-            first[0] = True
-            np.not_equal(hs[1:], hs[:-1], out=first[1:])
-            m = rows_all[: hs.shape[0]]
-            sel = order[m - np.maximum.accumulate(np.where(first, m, 0)) < cap]
-            if sel.shape[0] > width:
-                sel = sel[np.argpartition(-np.take(score, sel), width - 1)[:width]]
-            pi, hn, tn, rn = (np.take(a, sel) for a in (pi, hn, tn, rn))
-        vis = np.take(vis, pi, axis=0)
-        vis[rows_all[: pi.shape[0]], hn] = True
-        node, t, R = hn, tn, rn
+        vn = var.take(pi)
+        if pi.shape[0] > width and (V == 1 or np.bincount(vn, minlength=V).max() > width):
+            score = rn - rhos.take(vn) * tn
+            # At most `cap` partial paths per (beam, end node), then `width` per beam.
+            sel = _top_per_group(vn * n1 + hn, score, cap, ar)
+            sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
+            pi, hn, tn, rn, vn = (x.take(sel) for x in (pi, hn, tn, rn, vn))
+        vis = vis.take(pi, axis=0)
+        vis.reshape(-1)[rowoff[: pi.shape[0]] + hn] = True
+        node, t, R, var = hn, tn, rn, vn
         layers.append((pi, hn))
     if not done_R:
         return []
     allR = np.concatenate(done_R)
     allL = np.concatenate(done_layer)
     allP = np.concatenate(done_parent)
-    best = np.argsort(-allR, kind="stable")[:n_best]
-    out = []
-    for b in best:
+    out: list[tuple[float, IntArray]] = []
+    seen: set[bytes] = set()
+    for b in np.argsort(-allR, kind="stable")[: n_best * V]:
         path = [target]
         j = int(allP[b])
         for lay in range(int(allL[b]), -1, -1):
             par, nds = layers[lay]
             path.append(int(nds[j]))
             j = int(par[j])
-        out.append((float(allR[b]), np.array(path[::-1], dtype=np.int64)))
+        p = np.array(path[::-1], dtype=np.int64)
+        key = p.tobytes()
+        if key not in seen:
+            seen.add(key)
+            out.append((float(allR[b]), p))
+            if len(out) >= n_best:
+                break
     return out
 
 
@@ -317,135 +318,204 @@ def _route_value(dr: _Drone, val: _Values, loc: IntArray) -> float:
     return float(_gain(F, dr.t0 + np.cumsum(F[:, 0])).sum())
 
 
-def _route_times(dr: _Drone, loc: IntArray) -> FloatArray:
-    """Flown time at every node of a local route."""
+@dataclass
+class _Cand:
+    """A candidate route of one drone: global nodes, segments and their scan times."""
+
+    route: IntArray
+    segs: IntArray
+    t_abs: FloatArray
+
+
+def _cand(dr: _Drone, loc: IntArray) -> _Cand:
+    """Candidate record of a local route (segments in flight order, absolute times)."""
     if loc.shape[0] < 2:
-        return np.zeros(1)
-    H = dr.head[loc[:-1]]
-    ci = np.argmax(loc[1:, None] == H, axis=1)
-    return np.concatenate([[0.0], np.cumsum(dr.tau[loc[:-1], ci])])
-
-
-def _local_search(
-    dr: _Drone,
-    val: _Values,
-    loc: IntArray,
-    value: float,
-    rho: float,
-    cfg: FastSettings,
-) -> tuple[IntArray, float]:
-    """Segment re-routing until no improving move (first improvement, left to right)."""
-    sp, v = dr.sp, dr.speed
-    n1 = dr.head.shape[0]
-    improved = True
-    passes = 0
-    while improved and passes < 4:
-        improved = False
-        passes += 1
-        times = _route_times(dr, loc)
-        i = 0
-        while i < loc.shape[0] - 2:
-            for span in range(2, cfg.ls_max_arcs + 1):
-                j = i + span
-                if j >= loc.shape[0]:
-                    break
-                slack = dr.budget - times[-1]
-                forb = np.zeros(n1, dtype=bool)
-                forb[loc[:i]] = True
-                forb[loc[j + 1 :]] = True
-                to_t = np.append(sp.row_m(int(dr.nodes[loc[j]]))[dr.nodes] / v, np.inf)
-                cands = _beam(
-                    dr,
-                    val,
-                    start=int(loc[i]),
-                    target=int(loc[j]),
-                    t_start=float(times[i]),
-                    budget=float(times[j] + slack),
-                    to_target=to_t,
-                    forbidden=forb,
-                    rho=rho,
-                    width=cfg.ls_width,
-                    cap=cfg.ls_cap,
-                    n_best=3,
-                )
-                for _, sub in cands:
-                    if sub.shape[0] == span + 1 and np.array_equal(sub, loc[i : j + 1]):
-                        continue
-                    new = np.concatenate([loc[:i], sub, loc[j + 1 :]])
-                    nv = _route_value(dr, val, new)
-                    if nv > value + 1e-9:
-                        loc, value, improved = new, nv, True
-                        times = _route_times(dr, loc)
-                        break
-            i += 1
-    return loc, value
+        return _Cand(dr.nodes[loc], np.empty(0, dtype=np.int64), np.empty(0))
+    nd = loc[:-1]
+    ci = np.argmax(loc[1:, None] == dr.head[nd], axis=1)
+    return _Cand(dr.nodes[loc], dr.seg[nd, ci], dr.t0 + np.cumsum(dr.tau[nd, ci]))
 
 
 def _plan_drone(
-    dr: _Drone,
-    val: _Values,
-    current: IntArray,
-    cfg: FastSettings,
-) -> tuple[IntArray, float]:
-    """Best local route found for one drone given the others' scans (marginal value)."""
+    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings
+) -> tuple[IntArray, list[IntArray]]:
+    """Best local route found for one drone given the others' scans (marginal value).
+
+    Returns the best route (never worse than ``current``) and the runners-up of the
+    beam passes (local routes, for the candidate pools).
+    """
     best_loc = current
     best_v = _route_value(dr, val, current)
-    span = max(dr.budget, 1e-9)
-    for f in cfg.rho_factors:
-        rho = f * max(best_v, 0.0) / span
-        res = _beam(
-            dr,
-            val,
-            start=dr.o,
-            target=dr.d,
-            t_start=0.0,
-            budget=dr.budget,
-            to_target=dr.to_d,
-            forbidden=None,
-            rho=rho,
-            width=cfg.width,
-            cap=cfg.cap,
-        )
-        if res and res[0][0] > best_v + 1e-9:
-            best_v, best_loc = _route_value(dr, val, res[0][1]), res[0][1]
-    rho = max(best_v, 0.0) / span
-    if cfg.ls_max_arcs >= 2:
-        best_loc, best_v = _local_search(dr, val, best_loc, best_v, rho, cfg)
-    return best_loc, best_v
+    # Opportunity cost of flight time: factors × the value density of the best
+    # route so far (the current one: a re-plan starts from a good estimate).
+    rhos = np.asarray(cfg.rho_factors) * (max(best_v, 0.0) / max(dr.budget, 1e-9))
+    res = _beam(dr, val, rhos, cfg.width, cfg.cap, cfg.pool)
+    extras = [r for _, r in res]
+    if res and res[0][0] > best_v + 1e-9:
+        best_loc = res[0][1]
+    return best_loc, extras
 
 
-def _scan_times(inst: PlanningInstance, routes: list[IntArray], skip: int) -> FloatArray:
-    """Earliest scan per segment by every drone but ``skip`` (global node routes)."""
-    net = inst.network
-    first = np.full(net.n_segments, np.inf)
-    for k, r in enumerate(routes):
-        if k == skip or r.shape[0] < 2:
-            continue
-        arcs = net.arcs_between(r[:-1], r[1:])
-        t = inst.t_now_s + inst.drones[k].offset_s + np.cumsum(net.arc_length_m[arcs]) / inst.speed_mps
-        np.minimum.at(first, arcs // 2, t)
+def _scan_times(inst: PlanningInstance, cands: list[_Cand | None], skip: int = -1) -> FloatArray:
+    """Earliest scan per segment by every drone but ``skip`` (``None`` = no route)."""
+    first = np.full(inst.network.n_segments, np.inf)
+    for k, c in enumerate(cands):
+        if k != skip and c is not None and c.segs.size:
+            np.minimum.at(first, c.segs, c.t_abs)
     return first
 
 
-def _context(routes: list[IntArray], k: int) -> bytes:
-    """Key of the other drones' routes (what drone ``k``'s re-plan depends on)."""
-    return b"|".join(r.tobytes() for j, r in enumerate(routes) if j != k)
+def _joint_value(inst: PlanningInstance, cands: list[_Cand]) -> float:
+    """Cluster reward of candidate routes (the evaluator's formula, on cached times)."""
+    t = _scan_times(inst, list(cands))
+    seen = np.flatnonzero(np.isfinite(t))
+    info = inst.info
+    age = np.maximum(t[seen] - inst.last_visit[seen], 0.0)
+    return float(np.minimum(info.beta[seen] * info.length_m[seen] * age, info.r_max[seen]).sum())
 
 
-ORDER_KEY = "given"
+class _Search:
+    """State of one fast solve: pruned graphs, memo of re-plans, candidate pools."""
+
+    def __init__(self, inst: PlanningInstance, cfg: FastSettings) -> None:
+        self.inst = inst
+        self.cfg = cfg
+        self.K = len(inst.drones)
+        self.preps = [_prepare(inst, k) for k in range(self.K)]
+        sp = inst.network.shortest_paths
+        self.shortest = [
+            _cand(p, p.g2l[sp.path(d.origin, d.destination)])
+            for p, d in zip(self.preps, inst.drones, strict=True)
+        ]
+        # memo: (drone, the others' routes) -> route planned against them. The search
+        # is deterministic, so a repeated context is looked up, not re-planned.
+        self.memo: dict[tuple[int, bytes], _Cand] = {}
+        # pools: every distinct route the beams produced per drone (for pair moves).
+        self.pools: list[dict[bytes, _Cand]] = [{} for _ in range(self.K)]
+        self.rate = inst.info.beta * inst.info.length_m
+        self.beams = 0
+
+    def _add(self, k: int, c: _Cand) -> None:
+        self.pools[k].setdefault(c.route.tobytes(), c)
+
+    def replan(self, k: int, cands: list[_Cand | None]) -> _Cand:
+        """Drone ``k``'s best route against the others' routes in ``cands``."""
+        key = (
+            k,
+            b"|".join(b"-" if c is None else c.route.tobytes() for j, c in enumerate(cands) if j != k),
+        )
+        hit = self.memo.get(key)
+        if hit is not None:
+            return hit
+        dr = self.preps[k]
+        val = _values(self.inst, dr, _scan_times(self.inst, cands, k))
+        cur = cands[k] or self.shortest[k]
+        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg)
+        self.beams += 1
+        best = _cand(dr, loc)
+        self.memo[key] = best
+        self._add(k, best)
+        for e in extras:
+            self._add(k, _cand(dr, e))
+        return best
+
+    def sequential(self, order: list[int]) -> list[_Cand]:
+        """Plan drones in ``order``, each against those planned before it."""
+        cands: list[_Cand | None] = [None] * self.K
+        for k in order:
+            cands[k] = self.replan(k, cands)
+        return [c or self.shortest[k] for k, c in enumerate(cands)]
+
+    def ascent(self, cands: list[_Cand], order: list[int]) -> tuple[list[_Cand], float]:
+        """Re-plan each drone against all others until a round gives no gain."""
+        total = _joint_value(self.inst, cands)
+        for _ in range(self.cfg.max_rounds if self.K > 1 else 0):
+            gained = False
+            for k in order:
+                new = self.replan(k, list(cands))
+                if np.array_equal(new.route, cands[k].route):
+                    continue
+                trial = list(cands)
+                trial[k] = new
+                v = _joint_value(self.inst, trial)
+                # Strict gain only, so the ascent terminates.
+                if v > total + 1e-9 * max(1.0, abs(total)):
+                    cands, total, gained = trial, v, True
+            if not gained:
+                break
+        return cands, total
+
+    def _marginal(self, c: _Cand, t_other: FloatArray) -> float:
+        """Reward change of adding ``c``'s scans to others scanning at ``t_other``."""
+        if c.segs.size == 0:
+            return 0.0
+        s = c.segs
+        b = self.inst.last_visit[s]
+        rmax = self.inst.info.r_max[s]
+        to = t_other[s]
+        tt = np.minimum(c.t_abs, to)
+        fin = np.isfinite(to)
+        base = np.where(fin, np.minimum(self.rate[s] * np.maximum(to - b, 0.0), rmax), 0.0)
+        return float((np.minimum(self.rate[s] * np.maximum(tt - b, 0.0), rmax) - base).sum())
+
+    def _ranked(self, k: int, t_other: FloatArray, current: _Cand) -> list[_Cand]:
+        """Drone ``k``'s pool, best first by marginal value against ``t_other``."""
+        pool = list(self.pools[k].values())
+        vals = np.array([self._marginal(c, t_other) for c in pool])
+        out = [pool[i] for i in np.argsort(-vals, kind="stable")[: self.cfg.pair_pool]]
+        if not any(np.array_equal(c.route, current.route) for c in out):
+            out.append(current)
+        return out
+
+    def pair_move(self, cands: list[_Cand], total: float) -> tuple[list[_Cand], float, bool]:
+        """Best joint change of two drones' routes among their pools (others fixed).
+
+        Coordinate ascent changes one drone at a time and stalls where two drones
+        must trade regions together; this tries every pair of pooled candidates,
+        each pool ranked by its value against the drones outside the pair.
+        """
+        improved = False
+        tol = 1e-9 * max(1.0, abs(total))
+        for j in range(self.K):
+            for k in range(j + 1, self.K):
+                rest: list[_Cand | None] = [None if i in (j, k) else c for i, c in enumerate(cands)]
+                t_o = _scan_times(self.inst, rest)
+                A = self._ranked(j, t_o, cands[j])
+                Bc = self._ranked(k, t_o, cands[k])
+                v, a, b = self._best_pair(A, Bc, t_o)
+                if v > self._best_pair([cands[j]], [cands[k]], t_o)[0] + tol:
+                    trial = list(cands)
+                    trial[j], trial[k] = A[a], Bc[b]
+                    tv = _joint_value(self.inst, trial)
+                    if tv > total + tol:
+                        cands, total, improved = trial, tv, True
+        return cands, total, improved
+
+    def _best_pair(self, A: list[_Cand], Bc: list[_Cand], t_o: FloatArray) -> tuple[float, int, int]:
+        """Vectorised: value of every pair (a, b) on the segments they touch, the best."""
+        segs = np.unique(np.concatenate([c.segs for c in A + Bc]))
+        if segs.size == 0:
+            return 0.0, 0, 0
+
+        def times(cs: list[_Cand]) -> FloatArray:
+            m = np.full((len(cs), segs.shape[0]), np.inf)
+            for i, c in enumerate(cs):
+                if c.segs.size:
+                    m[i, np.searchsorted(segs, c.segs)] = c.t_abs
+            return m
+
+        tmin = np.minimum(np.minimum(times(A)[:, None, :], times(Bc)[None, :, :]), t_o[segs])
+        b = self.inst.last_visit[segs]
+        with np.errstate(invalid="ignore"):
+            r = np.minimum(self.rate[segs] * np.maximum(tmin - b, 0.0), self.inst.info.r_max[segs])
+        val = np.where(np.isfinite(tmin), r, 0.0).sum(axis=2)
+        a, bi = divmod(int(np.argmax(val)), val.shape[1])
+        return float(val[a, bi]), a, bi
 
 
-def _orders(K: int, n: int, preps: list[_Drone] | None = None) -> list[list[int]]:
+def _orders(K: int, n: int) -> list[list[int]]:
     """Drone orders of the sequential pass: as given, reversed, then rotations."""
     base = list(range(K))
-    if preps is not None and ORDER_KEY != "given":
-        key = {
-            "small_first": [p.nodes.shape[0] for p in preps],
-            "big_first": [-p.nodes.shape[0] for p in preps],
-            "late_first": [-p.t0 for p in preps],
-            "early_first": [p.t0 for p in preps],
-        }[ORDER_KEY]
-        base = sorted(base, key=lambda k: (key[k], k))
     out = [base]
     for cand in [base[::-1]] + [base[r:] + base[:r] for r in range(1, K)]:
         if len(out) >= n:
@@ -453,59 +523,6 @@ def _orders(K: int, n: int, preps: list[_Drone] | None = None) -> list[list[int]
         if cand not in out:
             out.append(cand)
     return out
-
-
-def _ascent(
-    sub: PlanningInstance,
-    preps: list[_Drone],
-    order: list[int],
-    start: list[IntArray],
-    cfg: FastSettings,
-    memo: dict[tuple[int, bytes], IntArray],
-) -> tuple[list[IntArray], float, int]:
-    """Sequential pass in ``order``, then coordinate ascent until no gain.
-
-    ``memo`` maps (drone, the others' routes) to the route planned then: a re-plan
-    against the same context would give the same route (the search is
-    deterministic), so it is looked up instead — across orders too.
-    Returns the routes, their evaluated reward and the number of rounds.
-    """
-    K = len(preps)
-    empty = np.empty(0, dtype=np.int64)
-
-    def replan(k: int, others: list[IntArray]) -> IntArray:
-        key = (k, _context(others, k))
-        hit = memo.get(key)
-        if hit is None:
-            val = _values(sub, preps[k], _scan_times(sub, others, k))
-            loc, _ = _plan_drone(preps[k], val, preps[k].g2l[start[k]], cfg)
-            hit = memo[key] = preps[k].nodes[loc]
-        return hit
-
-    routes = [r.copy() for r in start]
-    planned = [False] * K
-    # Sequential pass: each drone against the scans of the drones planned before it.
-    for k in order:
-        routes[k] = replan(k, [r if planned[j] else empty for j, r in enumerate(routes)])
-        planned[k] = True
-    total = evaluate_routes(sub, routes)
-    rounds = 0
-    for _ in range(cfg.max_rounds if K > 1 else 0):
-        rounds += 1
-        gained = False
-        for k in order:
-            new = replan(k, routes)
-            if np.array_equal(new, routes[k]):
-                continue
-            cand = list(routes)
-            cand[k] = new
-            v = evaluate_routes(sub, cand)
-            # Strict gain only, so the ascent terminates.
-            if v > total + 1e-9 * max(1.0, abs(total)):
-                routes, total, gained = cand, v, True
-        if not gained:
-            break
-    return routes, total, rounds
 
 
 def solve_fast(
@@ -520,50 +537,56 @@ def solve_fast(
         destination reachable within the budget), as :func:`fleetwatch.planner.plan`
         guarantees.
     opts
-        Planner options (the fast planner uses none of the MILP settings).
+        Planner options (the fast planner uses none of the MILP settings; it is
+        deterministic, so ``seed`` changes nothing).
     settings
         Tuning; :data:`DEFAULT_SETTINGS` if ``None``.
 
     Returns
     -------
     PlanResult
-        Status ``heuristic`` (or ``shortest`` when nothing beat the shortest paths),
-        planner ``fast``, routes valid for every drone, ``objective`` =
-        ``objective_planned`` = the evaluator's reward, and diagnostics in ``extra``.
+        Status ``heuristic``, planner ``fast``, routes valid for every drone,
+        ``objective`` = ``objective_planned`` = the evaluator's reward (never below
+        the shortest paths'), and diagnostics in ``extra``.
     """
     cfg = settings or DEFAULT_SETTINGS
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    sp = sub.network.shortest_paths
     K = len(sub.drones)
-    shortest = [sp.path(d.origin, d.destination) for d in sub.drones]
-    sp_value = evaluate_routes(sub, shortest) if K else 0.0
-    preps = [_prepare(sub, k) for k in range(K)]
-    best_routes, best_total = [r.copy() for r in shortest], sp_value
-    rounds = 0
-    memo: dict[tuple[int, bytes], IntArray] = {}
-    for order in _orders(K, cfg.n_orders, preps) if K else []:
-        routes, total, nd = _ascent(sub, preps, order, shortest, cfg, memo)
-        rounds += nd
+    search = _Search(sub, cfg)
+    best = list(search.shortest)
+    best_total = _joint_value(sub, best) if K else 0.0
+    pair_moves = 0
+    for order in _orders(K, cfg.n_orders) if K else []:
+        cands, total = search.ascent(search.sequential(order), order)
+        for _ in range(cfg.max_pair_rounds if K > 1 else 0):
+            cands, total, improved = search.pair_move(cands, total)
+            if not improved:
+                break
+            pair_moves += 1
+            cands, total = search.ascent(cands, order)
         if total > best_total + 1e-9 * max(1.0, abs(best_total)):
-            best_routes, best_total = routes, total
-    routes, total = best_routes, best_total
-    status = RouteStatus.HEURISTIC
-    checks = validate_routes(sub, routes)
-    if not all(c.ok for c in checks) or total < sp_value:
+            best, best_total = cands, total
+    routes = [c.route for c in best]
+    objective = evaluate_routes(sub, routes) if K else 0.0
+    shortest = [c.route for c in search.shortest]
+    sp_value = evaluate_routes(sub, shortest) if K else 0.0
+    if not all(c.ok for c in validate_routes(sub, routes)) or objective < sp_value:
         # Never worse than (and never less valid than) the shortest paths.
-        routes, total = shortest, sp_value
+        routes, objective = shortest, sp_value
     return PlanResult(
         routes=routes,
-        status=status,
+        status=RouteStatus.HEURISTIC,
         planner="fast",
-        objective=total,
-        objective_planned=total,
+        objective=objective,
+        objective_planned=objective,
         wall_s=time.perf_counter() - t_wall,
         cpu_s=time.process_time() - t_cpu,
         extra={
             "shortest_objective": sp_value,
-            "replans": len(memo),
-            "rounds": rounds,
-            "kept_nodes": [int(p.nodes.shape[0]) for p in preps],
+            "internal_objective": best_total,
+            "replans": len(search.memo),
+            "beam_passes": search.beams,
+            "pair_moves": pair_moves,
+            "kept_nodes": [int(p.nodes.shape[0]) for p in search.preps],
         },
     )

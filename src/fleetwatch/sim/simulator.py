@@ -29,9 +29,9 @@ from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
 from fleetwatch.planner import plan, shortest_routes
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
-from fleetwatch.planner.result import PlannerOptions
+from fleetwatch.planner.result import PlannerOptions, PlanResult
 from fleetwatch.planner.validate import evaluate_routes, scan_times
-from fleetwatch.sim.clusters import components, new_join_clusters
+from fleetwatch.sim.clusters import components, groups, new_join_clusters
 from fleetwatch.sim.demand import Orders, make_orders
 from fleetwatch.sim.dispatch import assign
 from fleetwatch.sim.fleet import FleetStart, charging_stations, initial_fleet
@@ -395,10 +395,17 @@ class _Sim:
         budget = float(min(detour, battery))
         return j, DroneTask(drone_id=k, origin=origin, destination=dest, offset_s=dt, budget_s=budget)
 
-    def _replan(self, members: list[int], belief: FloatArray, trigger: str) -> None:
-        """Plan the delivering ``members`` jointly, in chunks; later chunks see earlier visits."""
+    def _plan_cluster(self, members: list[int], belief: FloatArray) -> list[_Chunk]:
+        """Plan the delivering ``members`` jointly, in chunks; later chunks see earlier visits.
+
+        Pure with respect to the simulation state (reads it, changes nothing), so the
+        clusters triggered at one instant — disjoint drones, their own beliefs — can be
+        planned in any order or in parallel and applied afterwards in a fixed order
+        with identical results (issue 6).
+        """
         tasks = [(k, jt) for k in members if (jt := self._task(k)) is not None]
         seen = belief.copy()
+        out = []
         for chunk in chunks(tasks, self.chunk):
             inst = PlanningInstance(
                 network=self.net,
@@ -409,14 +416,23 @@ class _Sim:
                 speed_mps=self.speed,
             )
             res = plan(inst, self.opts)
+            out.append(_Chunk([k for k, _ in chunk], [j for _, (j, _) in chunk], inst, res))
+            st = scan_times(inst, res.routes)
+            seen = np.where(np.isfinite(st), np.maximum(seen, st), seen)
+        return out
+
+    def _apply(self, planned: list[_Chunk], trigger: str) -> None:
+        """Log the planner calls of one cluster and fly the new routes."""
+        for ch in planned:
+            inst, res = ch.instance, ch.result
             base = shortest_routes(inst)
             call_id = len(self.calls["call_id"])
             c = self.calls
             c["call_id"].append(call_id)
             c["time_s"].append(self.t)
             c["trigger"].append(trigger)
-            c["members"].append(";".join(str(k) for k, _ in chunk))
-            c["k"].append(len(chunk))
+            c["members"].append(";".join(str(k) for k in ch.drones))
+            c["k"].append(len(ch.drones))
             c["planner"].append(res.planner)
             c["status"].append(res.status)
             c["objective"].append(float(res.objective))
@@ -428,7 +444,9 @@ class _Sim:
             self.cpu.append(float(res.cpu_s))
             if res.fallback_reason:
                 self.fallbacks[_reason_key(res.fallback_reason)] += 1
-            for (k, (j, task)), route, short in zip(chunk, res.routes, base, strict=True):
+            for k, j, task, route, short in zip(
+                ch.drones, ch.starts, inst.drones, res.routes, base, strict=True
+            ):
                 for kind, r in (("planned", route), ("shortest", short)):
                     r = np.asarray(r, dtype=np.int64)
                     arcs = self.net.arcs_between(r[:-1], r[1:]) if r.shape[0] > 1 else r[:0]
@@ -437,17 +455,17 @@ class _Sim:
                         + task.offset_s
                         + np.concatenate([[0.0], np.cumsum(self.net.arc_length_m[arcs]) / self.speed])
                     )
-                    for seq, (v, tv) in enumerate(zip(r, t_s, strict=True)):
-                        pl = self.plans
-                        pl["call_id"].append(call_id)
-                        pl["drone"].append(k)
-                        pl["kind"].append(kind)
-                        pl["seq"].append(seq)
-                        pl["node"].append(int(v))
-                        pl["t_s"].append(float(tv))
+                    pl = self.plans
+                    pl["call_id"].extend([call_id] * r.shape[0])
+                    pl["drone"].extend([k] * r.shape[0])
+                    pl["kind"].extend([kind] * r.shape[0])
+                    pl["seq"].extend(range(r.shape[0]))
+                    pl["node"].extend(int(v) for v in r)
+                    pl["t_s"].extend(float(tv) for tv in t_s)
                 self._set_route(k, j, np.asarray(route, dtype=np.int64))
-            st = scan_times(inst, res.routes)
-            seen = np.where(np.isfinite(st), np.maximum(seen, st), seen)
+
+    def _replan(self, members: list[int], belief: FloatArray, trigger: str) -> None:
+        self._apply(self._plan_cluster(members, belief), trigger)
 
     # ------------------------------------------------------------------ legs
     def _pickup(self, k: int) -> None:
@@ -525,18 +543,21 @@ class _Sim:
         pos = np.vstack([self._position(k, self.t) for k in range(self.n)])
         labels = components(pos, self.p.planning.comm_range_m)
         # Members keep syncing while in range (free: only a belief exchange).
-        for c in np.unique(labels):
-            members = np.flatnonzero(labels == c)
-            if members.size >= 2:
-                self.belief[members] = self.belief[members].max(axis=0)
+        for members in groups(labels):
+            self.belief[members] = self.belief[members].max(axis=0)
+        jobs: list[tuple[list[int], list[int]]] = []
         for members in new_join_clusters(labels, self.prev_labels):
             ids = [int(i) for i in members]
             self._event("merge", -1, -1, -1, ";".join(map(str, ids)))
             self.largest_cluster = max(self.largest_cluster, len(ids))
-            delivering = [k for k in ids if self.state[k] == DELIVER]
-            if delivering:
-                self._event("replan", -1, -1, -1, ";".join(map(str, delivering)))
-                self._replan(delivering, self.belief[members[0]].copy(), "merge")
+            jobs.append((ids, [k for k in ids if self.state[k] == DELIVER]))
+        # Plan every triggered cluster first, then apply in cluster order: the clusters
+        # are independent, so this is the serial order a parallel map must reproduce.
+        planned = [self._plan_cluster(dl, self.belief[ids[0]]) if dl else [] for ids, dl in jobs]
+        for (_, dl), pc in zip(jobs, planned, strict=True):
+            if dl:
+                self._event("replan", -1, -1, -1, ";".join(map(str, dl)))
+                self._apply(pc, "merge")
         self.prev_labels = labels
 
     # ------------------------------------------------------------------ loop
@@ -568,7 +589,8 @@ class _Sim:
                 capped = True
                 self.t = cap
                 break
-            if not np.isfinite(t):
+            if not (np.isfinite(t_drone) or np.isfinite(t_order)):
+                # Nobody flies or charges and no order is due: ticks cannot change that.
                 self._violation(f"run stalled with {self.P - self.n_delivered} parcels undelivered")
                 break
             if t < self.t:
@@ -657,6 +679,17 @@ class _Sim:
             "drones": drones,
         }
         return StrategyResult(self.strategy, metrics, tables, self.stations.copy(), self.violations)
+
+
+@dataclass
+class _Chunk:
+    """One planner call of a cluster: its drones, where their new routes start, the
+    instance and the result."""
+
+    drones: list[int]
+    starts: list[int]
+    instance: PlanningInstance
+    result: PlanResult
 
 
 def _reason_key(reason: str) -> str:

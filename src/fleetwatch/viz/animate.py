@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -31,7 +31,9 @@ HIGHLIGHT_S = 20.0
 """How long (simulated seconds) a merge stays highlighted."""
 
 
-def frame_times(horizon_s: float, *, fps: float, speed: float, max_frames: int) -> npt.NDArray[np.float64]:
+def frame_times(
+    horizon_s: float, *, fps: float, speed: float, max_frames: int
+) -> npt.NDArray[np.float64]:
     """Times of the frames: ``speed`` simulated seconds per real second at ``fps``.
 
     At most ``max_frames`` frames: if the run is longer, the step grows so that the
@@ -94,7 +96,9 @@ class FleetAnimation:
         # No ticks (they cost more to draw than the fleet); a scale bar instead.
         ax.set_axis_off()
         bar_m = float(10 ** np.floor(np.log10(max(span.max(), 10.0) / 4)))
-        from mpl_toolkits.axes_grid1.anchored_artists import AnchoredSizeBar
+        from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
+            AnchoredSizeBar,
+        )
 
         ax.add_artist(AnchoredSizeBar(ax.transData, bar_m, f"{bar_m:.0f} m", "lower right",
                                       pad=0.4, frameon=False, size_vertical=bar_m / 40))
@@ -117,7 +121,7 @@ class FleetAnimation:
         states = self.sr.state_at(t, self.net.xy)
         pos = states.xy - self.o
         self.drones.set_offsets(pos)
-        self.drones.set_facecolors([LEG_COLORS.get(str(s), LEG_COLORS["idle"]) for s in states.state])
+        self.drones.set_facecolor([LEG_COLORS.get(str(s), LEG_COLORS["idle"]) for s in states.state])
         self.disks.set_offsets(pos)
         # Segment colours: fresh blue fading to grey over τ_sat since the last visit.
         k = int(np.searchsorted(self._vis_t, t, side="right"))
@@ -125,8 +129,8 @@ class FleetAnimation:
         np.maximum.at(last, self._vis_s[:k], self._vis_t[:k])
         fresh = np.clip(1.0 - (t - last) / self.fade_s, 0.0, 1.0)
         colors = self._grey[None, :] * (1.0 - fresh[:, None]) + self._fresh[None, :] * fresh[:, None]
-        self.roads.set_colors(colors)
-        self.roads.set_linewidths(0.6 + 1.6 * fresh)
+        self.roads.set_color(cast(Any, colors))
+        self.roads.set_linewidth(cast(Any, 0.6 + 1.6 * fresh))
         # Clusters that merged within HIGHLIGHT_S.
         recent = (self._merge_t <= t) & (self._merge_t > t - HIGHLIGHT_S)
         index = {int(d): i for i, d in enumerate(states.drone)}
@@ -138,15 +142,15 @@ class FleetAnimation:
             ringed.update(members)
             links += [[pos[a], pos[b]] for i, a in enumerate(members) for b in members[i + 1:]]
         self.links.set_segments(links)
-        self.disks.set_edgecolors([HIGHLIGHT if i in ringed else "#777777" for i in range(len(pos))])
-        self.disks.set_linewidths([2.0 if i in ringed else 0.6 for i in range(len(pos))])
+        self.disks.set_edgecolor([HIGHLIGHT if i in ringed else "#777777" for i in range(len(pos))])
+        self.disks.set_linewidth([2.0 if i in ringed else 0.6 for i in range(len(pos))])
         j = int(np.searchsorted(self._t_gain, t, side="right")) - 1
         gain = float(self._gain[max(j, 0)])
         mm, ss = divmod(int(t), 60)
         self.clock.set_text(f"t = {mm:02d}:{ss:02d}   info gain {gain:,.0f}")
 
 
-def _writer(out: Path, fps: float) -> tuple[Any, dict[str, Any]]:
+def _writer(out: Path, fps: int) -> tuple[Any, dict[str, Any]]:
     """The movie writer for ``out`` and the rc settings it needs."""
     from matplotlib import animation
 
@@ -155,7 +159,7 @@ def _writer(out: Path, fps: float) -> tuple[Any, dict[str, Any]]:
         return animation.PillowWriter(fps=fps), {}
     if suffix == ".mp4":
         try:
-            import imageio_ffmpeg
+            import imageio_ffmpeg  # type: ignore[import-untyped]
         except ImportError:
             raise MissingExtraError("MP4 output", "viz") from None
         # yuv420p: the pixel format every player decodes.
@@ -164,7 +168,7 @@ def _writer(out: Path, fps: float) -> tuple[Any, dict[str, Any]]:
     raise ConfigError(f"animation file {out.name!r} must end in .mp4 or .gif")
 
 
-def animate_run(run: RunFolder, out: str | Path, *, strategy: str | None = None, fps: float = 10.0,
+def animate_run(run: RunFolder, out: str | Path, *, strategy: str | None = None, fps: int = 10,
                 speed: float = 30.0, max_frames: int = 600, dpi: int = 100, progress: bool = True,
                 on_frame: Callable[[int, float], None] | None = None) -> Path:
     """Write the animation of one strategy to ``out`` (``.mp4`` or ``.gif``).
@@ -210,7 +214,7 @@ def animate_run(run: RunFolder, out: str | Path, *, strategy: str | None = None,
     anim.fig.set_layout_engine("none")
     times = frame_times(anim.sr.horizon_s, fps=fps, speed=speed, max_frames=max_frames)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context(rc), writer.saving(anim.fig, str(path), dpi), tqdm(
+    with matplotlib.rc_context(cast(Any, rc)), writer.saving(anim.fig, str(path), dpi), tqdm(
         total=times.size, unit="frame", desc=f"animate {anim.sr.name}", disable=not progress
     ) as bar:
         for i, t in enumerate(times):

@@ -149,7 +149,9 @@ def _read_parquet(path: Path, schema: Mapping[str, str], where: str) -> Frame:
     try:
         table = pq.read_table(path)
     except Exception as exc:
-        raise RunFolderError(f"{path} is not a readable parquet file ({exc}); run the simulation again") from None
+        raise RunFolderError(
+            f"{path} is not a readable parquet file ({exc}); run the simulation again"
+        ) from None
     missing = [c for c in schema if c not in table.column_names]
     if missing:
         raise RunFolderError(
@@ -249,7 +251,7 @@ class StrategyRun:
 
     def _drone_index(self) -> dict[int, Any]:
         if "drones" in self._index:
-            return self._index["drones"]  # type: ignore[no-any-return]
+            return self._index["drones"]
         tr = self.trajectory
         start = {int(d): (int(n), float(b)) for d, n, b in zip(
             self.drones["drone"], self.drones["start_node"], self.drones["start_battery_pct"],
@@ -474,7 +476,10 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
             else:
                 raise RunFolderError(f"{f} is missing; run `fleetwatch run` again")
         metrics_file = folder / "metrics.json"
-        metrics = _read_json(metrics_file) if metrics_file.is_file() else summary.get("table", {}).get(name, {})
+        if metrics_file.is_file():
+            metrics = _read_json(metrics_file)
+        else:
+            metrics = summary.get("table", {}).get(name, {})
         tr = tables["trajectory"]
         order = np.lexsort((tr["t_start_s"], tr["drone"]))
         runs[name] = StrategyRun(

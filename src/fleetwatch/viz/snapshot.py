@@ -85,10 +85,13 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
         if segs:
             ax.add_collection(LineCollection(segs, colors=LEG_COLORS.get(leg, "#7F7F7F"),
                                              linewidths=2.2, zorder=3, gid=f"leg-{leg}"))
-    # Drones in a merge during the last 30 s are highlighted.
+    # Drones in a merge during the last 30 s are highlighted (members from the cluster
+    # column: the simulator logs one merge row per cluster with drone -1).
     ev = sr.events
-    recent = (ev["kind"] == "merge") & (ev["time_s"] <= t) & (ev["time_s"] > t - 30.0)
-    merged = set(int(d) for d in ev["drone"][recent])
+    recent = (ev["kind"] == "merge") & (ev["time_s"] <= t + 1e-6) & (ev["time_s"] > t - 30.0)
+    merged = set(int(d) for d in ev["drone"][recent] if d >= 0)
+    for cl in ev["cluster"][recent]:
+        merged.update(int(m) for m in str(cl).split(";") if m.strip().lstrip("-").isdigit())
     R = run.comm_range_m
     disks = [Circle((float(x), float(y)), R) for x, y in pos]
     edge = [HIGHLIGHT if int(d) in merged else "#555555" for d in states.drone]

@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from mpl_toolkits.mplot3d.art3d import Line3DCollection
+from mpl_toolkits.mplot3d.art3d import Line3DCollection  # type: ignore[import-untyped]
 
 from fleetwatch.viz._draw import new_figure, origin
 from fleetwatch.viz.palette import HIGHLIGHT, NETWORK, OKABE_ITO
@@ -38,7 +39,8 @@ def choose_call(sr: StrategyRun) -> int:
         if cid not in with_plans:
             continue
         gain = float(pc["objective"][i] - pc["objective_shortest"][i])
-        key = (int(pc["k"][i]), int(pc["trigger"][i] == "merge"), gain if np.isfinite(gain) else -np.inf, -cid)
+        key = (int(pc["k"][i]), int(pc["trigger"][i] == "merge"),
+               gain if np.isfinite(gain) else -np.inf, -cid)
         if best is None or key > best:
             best = key
     if best is None:
@@ -147,7 +149,7 @@ def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | N
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("time (s)")
-    handles = [Line2D([], [], color=_DRONE_COLORS[k % len(_DRONE_COLORS)], lw=2.2,
+    handles: list[Artist] = [Line2D([], [], color=_DRONE_COLORS[k % len(_DRONE_COLORS)], lw=2.2,
                       label=f"drone {d}") for k, d in enumerate(drones)]
     handles += [
         Line2D([], [], color="black", lw=2.2, label="planned route"),

@@ -1,0 +1,43 @@
+"""``fleetwatch replay RUN_DIR``: one offline HTML page to replay a run in a browser."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+__all__ = ["register"]
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``replay`` sub-command to ``subparsers``."""
+    p: argparse.ArgumentParser = subparsers.add_parser(
+        "replay",
+        help="write a self-contained HTML page that replays a run folder offline",
+        description=(
+            "Write one HTML file (no server, no internet) that replays a run folder: timeline "
+            "slider, play/pause and speed, strategy switch, hover a drone for its state, "
+            "battery and parcel, toggles for communication disks and segment ages."
+        ),
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (the --out of fleetwatch run)")
+    p.add_argument("--out", metavar="FILE.html", default=None,
+                   help="output file (default: RUN_DIR/replay.html)")
+    p.add_argument("--strategy", action="append", default=None, metavar="S",
+                   help="include only this strategy (repeatable; default: all)")
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from fleetwatch.viz.replay import write_replay
+    from fleetwatch.viz.runfolder import load_run
+
+    run = load_run(args.run_dir)
+    if args.strategy:
+        for s in args.strategy:
+            run.strategy(s)  # a one-line error for an unknown name
+    out = Path(args.out) if args.out else Path(args.run_dir) / "replay.html"
+    path = write_replay(run, out, args.strategy)
+    print(f"{path} ({path.stat().st_size / 1e6:.2f} MB)")
+    return 0
