@@ -58,9 +58,14 @@ def real_run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     from fleetwatch import Parameters
     from fleetwatch.sim import run
 
-    params = Parameters().replace(**{
-        "seed": 1, "fleet.n_drones": 3, "demand.n_parcels": 5, "planner.planner": "fast",
-    })
+    params = Parameters().replace(
+        **{
+            "seed": 1,
+            "fleet.n_drones": 3,
+            "demand.n_parcels": 5,
+            "planner.planner": "fast",
+        }
+    )
     out = tmp_path_factory.mktemp("viz") / "real_run"
     run(params, out_dir=out)
     return out

@@ -55,9 +55,18 @@ def _write(path: Path, cols: dict[str, Any], schema: dict[str, pa.DataType]) -> 
     pq.write_table(pa.table({k: pa.array(cols[k], type=t) for k, t in schema.items()}), path)
 
 
-def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones: int,
-              parcels: list[tuple[float, int, int]], starts: list[int], batteries: list[float],
-              stations: list[int], rng: np.random.Generator, comm_range: float) -> dict[str, Any]:
+def _simulate(
+    net: RoadNetwork,
+    info: InformationModel,
+    strategy: str,
+    n_drones: int,
+    parcels: list[tuple[float, int, int]],
+    starts: list[int],
+    batteries: list[float],
+    stations: list[int],
+    rng: np.random.Generator,
+    comm_range: float,
+) -> dict[str, Any]:
     sp = net.shortest_paths
     rows: list[dict[str, Any]] = []
     events: list[dict[str, Any]] = []
@@ -74,51 +83,87 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
             s = net.segment_between(int(a), int(b))
             dt = float(net.seg_length_m[s]) / SPEED
             bat[d] -= CONS * dt / 60.0
-            rows.append({"drone": d, "t_start_s": t, "t_end_s": t + dt, "from_node": int(a),
-                         "to_node": int(b), "segment": s, "leg": leg, "battery_pct": bat[d],
-                         "parcel": p})
+            rows.append(
+                {
+                    "drone": d,
+                    "t_start_s": t,
+                    "t_end_s": t + dt,
+                    "from_node": int(a),
+                    "to_node": int(b),
+                    "segment": s,
+                    "leg": leg,
+                    "battery_pct": bat[d],
+                    "parcel": p,
+                }
+            )
             t += dt
-        legs_meta.append({"drone": d, "leg": leg, "rows": list(range(first, len(rows))), "t0": t0,
-                          "parcel": p})
+        legs_meta.append(
+            {"drone": d, "leg": leg, "rows": list(range(first, len(rows))), "t0": t0, "parcel": p}
+        )
         node[d] = int(path[-1])
         return t
 
     for pid, (release, o, dst) in enumerate(parcels):
-        events.append({"time_s": release, "drone": -1, "kind": "order", "parcel": pid,
-                       "node": o, "cluster": ""})
+        events.append(
+            {"time_s": release, "drone": -1, "kind": "order", "parcel": pid, "node": o, "cluster": ""}
+        )
         d = int(np.argmin(free_t))
         t = max(free_t[d], release)
         t = fly(d, sp.path(node[d], o), "pickup", pid, t)
         pick = t
-        events.append({"time_s": t, "drone": d, "kind": "pickup", "parcel": pid, "node": o,
-                       "cluster": str(d)})
+        events.append(
+            {"time_s": t, "drone": d, "kind": "pickup", "parcel": pid, "node": o, "cluster": str(d)}
+        )
         short = sp.path(o, dst)
         route = short
         if strategy != "shortest":
             budget = 1.3 * sp.dist_m(o, dst)
-            via_ok = [w for w in range(net.n_nodes)
-                      if sp.dist_m(o, w) + sp.dist_m(w, dst) <= budget and w not in (o, dst)]
+            via_ok = [
+                w
+                for w in range(net.n_nodes)
+                if sp.dist_m(o, w) + sp.dist_m(w, dst) <= budget and w not in (o, dst)
+            ]
             if via_ok:
                 w = int(rng.choice(via_ok))
                 route = np.concatenate([sp.path(o, w)[:-1], sp.path(w, dst)])
         t = fly(d, route, "deliver", pid, t)
-        events.append({"time_s": t, "drone": d, "kind": "delivery", "parcel": pid, "node": dst,
-                       "cluster": str(d)})
+        events.append(
+            {"time_s": t, "drone": d, "kind": "delivery", "parcel": pid, "node": dst, "cluster": str(d)}
+        )
         shortest_s = sp.dist_m(o, dst) / SPEED
-        parcel_rows.append({"parcel": pid, "release_s": release, "origin": o, "destination": dst,
-                            "drone": d, "pickup_s": pick, "delivered_s": t,
-                            "shortest_s": shortest_s, "flown_s": t - pick,
-                            "delay_pct": 100.0 * ((t - pick) / shortest_s - 1.0)})
+        parcel_rows.append(
+            {
+                "parcel": pid,
+                "release_s": release,
+                "origin": o,
+                "destination": dst,
+                "drone": d,
+                "pickup_s": pick,
+                "delivered_s": t,
+                "shortest_s": shortest_s,
+                "flown_s": t - pick,
+                "delay_pct": 100.0 * ((t - pick) / shortest_s - 1.0),
+            }
+        )
         if bat[d] < 45.0:
             st = min(stations, key=lambda s: sp.dist_m(node[d], s))
             if st != node[d]:
                 t = fly(d, sp.path(node[d], st), "charge", -1, t)
-            events.append({"time_s": t, "drone": d, "kind": "charge_start", "parcel": -1,
-                           "node": st, "cluster": str(d)})
+            events.append(
+                {"time_s": t, "drone": d, "kind": "charge_start", "parcel": -1, "node": st, "cluster": str(d)}
+            )
             t_end = t + (90.0 - bat[d]) / CHARGE * 60.0
             bat[d] = 90.0
-            events.append({"time_s": t_end, "drone": d, "kind": "charge_end", "parcel": -1,
-                           "node": st, "cluster": str(d)})
+            events.append(
+                {
+                    "time_s": t_end,
+                    "drone": d,
+                    "kind": "charge_end",
+                    "parcel": -1,
+                    "node": st,
+                    "cluster": str(d),
+                }
+            )
             t = t_end
         free_t[d] = t
 
@@ -149,11 +194,20 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
                 continue
             start, end = rows[rws[0]]["from_node"], rows[rws[-1]]["to_node"]
             t_start = rows[rws[0]]["t_start_s"]
-            plans.append({"call_id": cid, "drone": d, "kind": "planned", "seq": 0, "node": start,
-                          "t_s": t_start})
+            plans.append(
+                {"call_id": cid, "drone": d, "kind": "planned", "seq": 0, "node": start, "t_s": t_start}
+            )
             for k, r in enumerate(rws, start=1):
-                plans.append({"call_id": cid, "drone": d, "kind": "planned", "seq": k,
-                              "node": rows[r]["to_node"], "t_s": rows[r]["t_end_s"]})
+                plans.append(
+                    {
+                        "call_id": cid,
+                        "drone": d,
+                        "kind": "planned",
+                        "seq": k,
+                        "node": rows[r]["to_node"],
+                        "t_s": rows[r]["t_end_s"],
+                    }
+                )
                 obj += float(info.reward_at([rows[r]["segment"]], [rows[r]["t_end_s"]], lv)[0])
             ts = t_start
             path = sp.path(start, end)
@@ -162,15 +216,27 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
                     ts += sp.dist_m(int(path[k - 1]), int(n)) / SPEED
                     s = net.segment_between(int(path[k - 1]), int(n))
                     obj_s += float(info.reward_at([s], [ts], lv)[0])
-                plans.append({"call_id": cid, "drone": d, "kind": "shortest", "seq": k,
-                              "node": int(n), "t_s": ts})
+                plans.append(
+                    {"call_id": cid, "drone": d, "kind": "shortest", "seq": k, "node": int(n), "t_s": ts}
+                )
         planner = "shortest" if strategy == "shortest" else "milp"
-        calls.append({"call_id": cid, "time_s": t, "trigger": trigger,
-                      "members": ";".join(map(str, members)), "k": len(members),
-                      "planner": planner, "status": "optimal", "objective": obj,
-                      "objective_shortest": obj_s, "gap": 0.0 if planner == "milp" else np.nan,
-                      "cpu_s": 0.01 * len(members) ** 2, "wall_s": 0.012 * len(members) ** 2,
-                      "fallback_reason": ""})
+        calls.append(
+            {
+                "call_id": cid,
+                "time_s": t,
+                "trigger": trigger,
+                "members": ";".join(map(str, members)),
+                "k": len(members),
+                "planner": planner,
+                "status": "optimal",
+                "objective": obj,
+                "objective_shortest": obj_s,
+                "gap": 0.0 if planner == "milp" else np.nan,
+                "cpu_s": 0.01 * len(members) ** 2,
+                "wall_s": 0.012 * len(members) ** 2,
+                "fallback_reason": "",
+            }
+        )
 
     deliver_legs = [m for m in legs_meta if m["leg"] == "deliver" and m["rows"]]
     for m in deliver_legs:
@@ -193,12 +259,16 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
                     rr = rows[r]
                     if rr["t_start_s"] <= t < rr["t_end_s"]:
                         f = (t - rr["t_start_s"]) / (rr["t_end_s"] - rr["t_start_s"])
-                        pos[m["drone"]] = (net.xy[rr["from_node"]] * (1 - f)
-                                           + net.xy[rr["to_node"]] * f, m, r)
+                        pos[m["drone"]] = (
+                            net.xy[rr["from_node"]] * (1 - f) + net.xy[rr["to_node"]] * f,
+                            m,
+                            r,
+                        )
             # Only drones with arcs left to replan take part.
             ids = sorted(d for d, (_, m, r) in pos.items() if r < m["rows"][-1])
-            cluster = {a for a in ids for b in ids if a != b
-                       and np.linalg.norm(pos[a][0] - pos[b][0]) <= comm_range}
+            cluster = {
+                a for a in ids for b in ids if a != b and np.linalg.norm(pos[a][0] - pos[b][0]) <= comm_range
+            }
             key = frozenset(cluster)
             if len(cluster) < 2 or t - last_merge.get(key, -1e9) < 120.0:
                 continue
@@ -210,21 +280,48 @@ def _simulate(net: RoadNetwork, info: InformationModel, strategy: str, n_drones:
                 _, m, r = pos[d]
                 rest = [x for x in m["rows"] if x > r]
                 routes[d] = rest
-                events.append({"time_s": float(t), "drone": d, "kind": "merge", "parcel": m["parcel"],
-                               "node": rows[r]["to_node"], "cluster": tag})
-                events.append({"time_s": float(t), "drone": d, "kind": "replan",
-                               "parcel": m["parcel"], "node": rows[r]["to_node"], "cluster": tag})
+                events.append(
+                    {
+                        "time_s": float(t),
+                        "drone": d,
+                        "kind": "merge",
+                        "parcel": m["parcel"],
+                        "node": rows[r]["to_node"],
+                        "cluster": tag,
+                    }
+                )
+                events.append(
+                    {
+                        "time_s": float(t),
+                        "drone": d,
+                        "kind": "replan",
+                        "parcel": m["parcel"],
+                        "node": rows[r]["to_node"],
+                        "cluster": tag,
+                    }
+                )
             add_call(float(t), "merge", members, routes)
     events.sort(key=lambda e: e["time_s"])
     calls.sort(key=lambda c: c["time_s"])
     by_start = sorted(range(len(rows)), key=lambda i: rows[i]["t_start_s"])
-    return {"rows": [rows[i] for i in by_start],
-            "events": events, "calls": calls, "plans": plans, "parcels": parcel_rows}
+    return {
+        "rows": [rows[i] for i in by_start],
+        "events": events,
+        "calls": calls,
+        "plans": plans,
+        "parcels": parcel_rows,
+    }
 
 
-def write_fake_run(root: Path, *, network: str = "grid", n_drones: int = 4, n_parcels: int = 6,
-                   strategies: tuple[str, ...] = ("shortest", "distributed", "decentralized"),
-                   seed: int = 3) -> Path:
+def write_fake_run(
+    root: Path,
+    *,
+    network: str = "grid",
+    n_drones: int = 4,
+    n_parcels: int = 6,
+    strategies: tuple[str, ...] = ("shortest", "distributed", "decentralized"),
+    seed: int = 3,
+) -> Path:
     """Write a run folder at ``root`` and return it.
 
     Parameters
@@ -245,13 +342,19 @@ def write_fake_run(root: Path, *, network: str = "grid", n_drones: int = 4, n_pa
         from fleetwatch.eixample import eixample_network
 
         net, spec = eixample_network(), "eixample"
-    params = Parameters().replace(**{
-        "seed": seed, "network": spec, "fleet.n_drones": n_drones, "demand.n_parcels": n_parcels,
-        "information.beta": "uniform",
-    })
+    params = Parameters().replace(
+        **{
+            "seed": seed,
+            "network": spec,
+            "fleet.n_drones": n_drones,
+            "demand.n_parcels": n_parcels,
+            "information.beta": "uniform",
+        }
+    )
     (root / "config.toml").write_text(params.to_toml(), encoding="utf-8")
     info = InformationModel.from_network(
-        net, beta_from_spec(net, "uniform", base=params.information.beta_base))
+        net, beta_from_spec(net, "uniform", base=params.information.beta_base)
+    )
     rng = np.random.default_rng(seed)
     # Start all drones near the middle so that they meet; parcels across the network.
     centre = net.nearest_node(*net.xy.mean(axis=0))
@@ -272,40 +375,105 @@ def write_fake_run(root: Path, *, network: str = "grid", n_drones: int = 4, n_pa
     (root / "stations.json").write_text(json.dumps({"nodes": stations}), encoding="utf-8")
     table = {}
     for k, strat in enumerate(strategies):
-        out = _simulate(net, info, strat, n_drones, parcels, starts, batteries, stations,
-                        np.random.default_rng(seed + 100 + k), params.planning.comm_range_m)
+        out = _simulate(
+            net,
+            info,
+            strat,
+            n_drones,
+            parcels,
+            starts,
+            batteries,
+            stations,
+            np.random.default_rng(seed + 100 + k),
+            params.planning.comm_range_m,
+        )
         folder = root / strat
         folder.mkdir(exist_ok=True)
         rows = out["rows"]
-        _write(folder / "trajectory.parquet", {c: [r[c] for r in rows] for c in rows[0]}, {
-            "drone": pa.int64(), "t_start_s": pa.float64(), "t_end_s": pa.float64(),
-            "from_node": pa.int64(), "to_node": pa.int64(), "segment": pa.int64(),
-            "leg": pa.string(), "battery_pct": pa.float64(), "parcel": pa.int64(),
-            "info_gain": pa.float64()})
+        _write(
+            folder / "trajectory.parquet",
+            {c: [r[c] for r in rows] for c in rows[0]},
+            {
+                "drone": pa.int64(),
+                "t_start_s": pa.float64(),
+                "t_end_s": pa.float64(),
+                "from_node": pa.int64(),
+                "to_node": pa.int64(),
+                "segment": pa.int64(),
+                "leg": pa.string(),
+                "battery_pct": pa.float64(),
+                "parcel": pa.int64(),
+                "info_gain": pa.float64(),
+            },
+        )
         ev = out["events"]
-        _write(folder / "events.parquet", {c: [e[c] for e in ev] for c in ev[0]}, {
-            "time_s": pa.float64(), "drone": pa.int64(), "kind": pa.string(),
-            "parcel": pa.int64(), "node": pa.int64(), "cluster": pa.string()})
+        _write(
+            folder / "events.parquet",
+            {c: [e[c] for e in ev] for c in ev[0]},
+            {
+                "time_s": pa.float64(),
+                "drone": pa.int64(),
+                "kind": pa.string(),
+                "parcel": pa.int64(),
+                "node": pa.int64(),
+                "cluster": pa.string(),
+            },
+        )
         calls = out["calls"]
-        _write(folder / "planner_calls.parquet", {c: [e[c] for e in calls] for c in calls[0]}, {
-            "call_id": pa.int64(), "time_s": pa.float64(), "trigger": pa.string(),
-            "members": pa.string(), "k": pa.int64(), "planner": pa.string(),
-            "status": pa.string(), "objective": pa.float64(), "objective_shortest": pa.float64(),
-            "gap": pa.float64(), "cpu_s": pa.float64(), "wall_s": pa.float64(),
-            "fallback_reason": pa.string()})
+        _write(
+            folder / "planner_calls.parquet",
+            {c: [e[c] for e in calls] for c in calls[0]},
+            {
+                "call_id": pa.int64(),
+                "time_s": pa.float64(),
+                "trigger": pa.string(),
+                "members": pa.string(),
+                "k": pa.int64(),
+                "planner": pa.string(),
+                "status": pa.string(),
+                "objective": pa.float64(),
+                "objective_shortest": pa.float64(),
+                "gap": pa.float64(),
+                "cpu_s": pa.float64(),
+                "wall_s": pa.float64(),
+                "fallback_reason": pa.string(),
+            },
+        )
         pl = out["plans"]
-        _write(folder / "plans.parquet", {c: [e[c] for e in pl] for c in pl[0]}, {
-            "call_id": pa.int64(), "drone": pa.int64(), "kind": pa.string(), "seq": pa.int64(),
-            "node": pa.int64(), "t_s": pa.float64()})
+        _write(
+            folder / "plans.parquet",
+            {c: [e[c] for e in pl] for c in pl[0]},
+            {
+                "call_id": pa.int64(),
+                "drone": pa.int64(),
+                "kind": pa.string(),
+                "seq": pa.int64(),
+                "node": pa.int64(),
+                "t_s": pa.float64(),
+            },
+        )
         pr = out["parcels"]
-        _write(folder / "parcels.parquet", {c: [e[c] for e in pr] for c in pr[0]}, {
-            "parcel": pa.int64(), "release_s": pa.float64(), "origin": pa.int64(),
-            "destination": pa.int64(), "drone": pa.int64(), "pickup_s": pa.float64(),
-            "delivered_s": pa.float64(), "shortest_s": pa.float64(), "flown_s": pa.float64(),
-            "delay_pct": pa.float64()})
-        _write(folder / "drones.parquet", {"drone": list(range(n_drones)), "start_node": starts,
-                                           "start_battery_pct": batteries},
-               {"drone": pa.int64(), "start_node": pa.int64(), "start_battery_pct": pa.float64()})
+        _write(
+            folder / "parcels.parquet",
+            {c: [e[c] for e in pr] for c in pr[0]},
+            {
+                "parcel": pa.int64(),
+                "release_s": pa.float64(),
+                "origin": pa.int64(),
+                "destination": pa.int64(),
+                "drone": pa.int64(),
+                "pickup_s": pa.float64(),
+                "delivered_s": pa.float64(),
+                "shortest_s": pa.float64(),
+                "flown_s": pa.float64(),
+                "delay_pct": pa.float64(),
+            },
+        )
+        _write(
+            folder / "drones.parquet",
+            {"drone": list(range(n_drones)), "start_node": starts, "start_battery_pct": batteries},
+            {"drone": pa.int64(), "start_node": pa.int64(), "start_battery_pct": pa.float64()},
+        )
         seg = np.array([r["segment"] for r in rows])
         horizon = max(r["t_end_s"] for r in rows)
         lv = np.zeros(net.n_segments)
@@ -317,14 +485,23 @@ def write_fake_run(root: Path, *, network: str = "grid", n_drones: int = 4, n_pa
             "delivery_delay_pct": float(np.mean([p["delay_pct"] for p in pr])),
             "planner_calls": len(calls),
             "cpu_s_per_call": float(np.mean([c["cpu_s"] for c in calls])),
-            "parcels_delivered": len(pr), "horizon_s": horizon, "horizon_cap_hit": False,
-            "fallbacks": {}, "largest_cluster": max(c["k"] for c in calls),
-            "min_battery_pct": float(min(r["battery_pct"] for r in rows)), "wall_s": 0.5,
+            "parcels_delivered": len(pr),
+            "horizon_s": horizon,
+            "horizon_cap_hit": False,
+            "fallbacks": {},
+            "largest_cluster": max(c["k"] for c in calls),
+            "min_battery_pct": float(min(r["battery_pct"] for r in rows)),
+            "wall_s": 0.5,
             "budget_overruns": 0,
         }
         (folder / "metrics.json").write_text(json.dumps(metrics), encoding="utf-8")
         table[strat] = metrics
-    summary = {"strategies": list(strategies), "table": table, "fleetwatch_version": "0.1.0",
-               "seed": seed, "network": spec}
+    summary = {
+        "strategies": list(strategies),
+        "table": table,
+        "fleetwatch_version": "0.1.0",
+        "seed": seed,
+        "network": spec,
+    }
     (root / "summary.json").write_text(json.dumps(summary), encoding="utf-8")
     return root

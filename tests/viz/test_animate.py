@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -56,8 +58,16 @@ def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
     from PIL import Image
 
     seen: list[float] = []
-    out = animate_run(fake_run, tmp_path / "a.gif", fps=5, speed=60, max_frames=8, dpi=40,
-                      progress=False, on_frame=lambda i, t: seen.append(t))
+    out = animate_run(
+        fake_run,
+        tmp_path / "a.gif",
+        fps=5,
+        speed=60,
+        max_frames=8,
+        dpi=40,
+        progress=False,
+        on_frame=lambda i, t: seen.append(t),
+    )
     assert len(seen) == 8 and seen[-1] == pytest.approx(fake_run.strategy().horizon_s)
     with Image.open(out) as im:
         assert im.n_frames == 8
@@ -71,13 +81,20 @@ def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
 def test_mp4_through_imageio_ffmpeg(fake_run: RunFolder, tmp_path: Path) -> None:
     """MP4 via the ffmpeg of imageio-ffmpeg: decodes back to the number of frames written."""
     imageio_ffmpeg = require("imageio_ffmpeg", "MP4 needs the 'viz' extra")
-    out = animate_run(fake_run, tmp_path / "a.mp4", fps=5, speed=60, max_frames=6, dpi=40,
-                      progress=False)
-    gen = imageio_ffmpeg.read_frames(str(out))
-    meta = next(gen)
-    frames = list(gen)
-    assert len(frames) == 6
-    w, h = meta["size"]
+    out = animate_run(fake_run, tmp_path / "a.mp4", fps=5, speed=60, max_frames=6, dpi=40, progress=False)
+    # Decode the whole file with the same ffmpeg; it reports the frames it read.
+    res = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-hide_banner", "-i", str(out), "-f", "null", "-"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    )
+    frames = re.findall(r"frame=\s*(\d+)", res.stderr)
+    assert frames and int(frames[-1]) == 6
+    size = re.search(r"Video: h264.*?, (\d+)x(\d+)", res.stderr)
+    assert size is not None
+    w, h = int(size.group(1)), int(size.group(2))
     assert w % 2 == 0 and h % 2 == 0 and w > 100
 
 

@@ -10,6 +10,7 @@ import pytest
 from matplotlib.collections import LineCollection, PatchCollection, PathCollection
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
+from fleetwatch import ConfigError
 from fleetwatch.viz.coverage import age_at_end, plot_aoi, plot_coverage
 from fleetwatch.viz.figures import FIGURES, write_figures
 from fleetwatch.viz.info_gain import plot_info_gain
@@ -68,7 +69,8 @@ def test_snapshot_shows_fleet_disks_parcels_and_legs(fake_run: RunFolder) -> Non
     assert set(legs) <= {"leg-deliver", "leg-pickup", "leg-charge"}
     assert "leg-deliver" in legs and "leg-charge" in legs  # drone 0 flies to the charger then
     assert tuple(legs["leg-charge"].get_colors()[0][:3]) == pytest.approx(
-        tuple(int(LEG_COLORS["charge"][i:i + 2], 16) / 255 for i in (1, 3, 5)))
+        tuple(int(LEG_COLORS["charge"][i : i + 2], 16) / 255 for i in (1, 3, 5))
+    )
     legend = [t.get_text() for t in ax.get_legend().get_texts()]
     assert {"delivering", "to pickup", "to charger", "parcel origin", "parcel destination"} <= set(legend)
     assert "comm. range 300 m" in legend
@@ -96,8 +98,12 @@ def test_choose_call_prefers_large_merges(real_run: RunFolder, fake_run: RunFold
         pc = sr.planner_calls
         has_plans = np.isin(pc["call_id"], sr.plans["call_id"])
         assert pc["k"][pc["call_id"] == cid][0] == pc["k"][has_plans].max()
-    assert fake_run.strategy().planner_calls["trigger"][
-        fake_run.strategy().planner_calls["call_id"] == choose_call(fake_run.strategy())][0] == "merge"
+    assert (
+        fake_run.strategy().planner_calls["trigger"][
+            fake_run.strategy().planner_calls["call_id"] == choose_call(fake_run.strategy())
+        ][0]
+        == "merge"
+    )
 
 
 def test_spacetime_3d_with_plane_at_replan_time(real_run: RunFolder) -> None:
@@ -169,8 +175,11 @@ def test_summary_bars_match_metrics(real_run: RunFolder) -> None:
         assert [t.get_text() for t in ax.get_xticklabels()] == real_run.strategies
 
 
-def test_write_figures_png_and_pdf(fake_run: RunFolder, tmp_path: Path) -> None:
-    """All six figures are written; PNGs are real images, PDFs vector (no raster image)."""
+def test_write_figures_png(fake_run: RunFolder, tmp_path: Path) -> None:
+    """All six figures are written as real, non-blank PNGs; an unknown format is refused.
+
+    (PDF output is checked in ``test_viz_commands.py``.)
+    """
     from PIL import Image
 
     paths = write_figures(fake_run, tmp_path / "png", fmt="png", dpi=60)
@@ -179,11 +188,21 @@ def test_write_figures_png_and_pdf(fake_run: RunFolder, tmp_path: Path) -> None:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 200
             assert np.asarray(im.convert("L")).std() > 5  # not blank
-    pdfs = write_figures(fake_run, tmp_path / "pdf", fmt="pdf", call_id=None)
-    for p in pdfs:
-        data = p.read_bytes()
-        assert data.startswith(b"%PDF")
-        # Maps and lines stay vector; only a continuous colour bar may be a raster strip.
-        assert data.count(b"/Subtype /Image") <= (1 if p.stem == "aoi" else 0), p.name
-    with pytest.raises(Exception, match="unknown; use png or pdf"):
+    with pytest.raises(ConfigError, match="unknown; use png or pdf"):
         write_figures(fake_run, tmp_path, fmt="svg")
+
+
+def test_no_plans_skips_3d_view_with_warning(fake_run_dir: Path, tmp_path: Path) -> None:
+    """A strategy that logged no plans gets five figures and a FleetwatchWarning, not an error."""
+    import shutil
+
+    from fleetwatch import FleetwatchWarning
+    from fleetwatch.viz.runfolder import load_run
+
+    copy = tmp_path / "run"
+    shutil.copytree(fake_run_dir, copy)
+    (copy / "shortest" / "plans.parquet").unlink()
+    run = load_run(copy)
+    with pytest.warns(FleetwatchWarning, match="no spatiotemporal figure"):
+        paths = write_figures(run, tmp_path / "figs", strategy="shortest", dpi=40)
+    assert [p.stem for p in paths] == [f for f in FIGURES if f != "spacetime"]

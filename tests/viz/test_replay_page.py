@@ -25,8 +25,15 @@ from fleetwatch.viz.runfolder import RunFolder
 
 from .conftest import IN_CI, require
 
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 def _embedded(page_html: str) -> dict[str, Any]:
@@ -97,13 +104,15 @@ class Page:
         self.page = browser.new_page(viewport={"width": 1000, "height": 720})
         self.errors: list[str] = []
         self.requests: list[str] = []
-        self.page.on("console",
-                     lambda m: self.errors.append(m.text) if m.type in ("error", "warning") else None)
+        self.page.on(
+            "console", lambda m: self.errors.append(m.text) if m.type in ("error", "warning") else None
+        )
         self.page.on("pageerror", lambda e: self.errors.append(str(e)))
         self.page.on("request", lambda r: self.requests.append(r.url))
         self.page.goto(html_path.resolve().as_uri())
-        self.page.wait_for_function("window.fleetwatchReplay && window.fleetwatchReplay.ready",
-                                    timeout=10_000)
+        self.page.wait_for_function(
+            "window.fleetwatchReplay && window.fleetwatchReplay.ready", timeout=10_000
+        )
 
     def js(self, expr: str) -> Any:
         return self.page.evaluate(expr)
@@ -132,7 +141,11 @@ def test_loads_offline_without_console_errors(real_page: Page) -> None:
     assert real_page.errors == []
     assert all(u.startswith("file://") for u in real_page.requests) and len(real_page.requests) == 1
     assert real_page.js("fleetwatchReplay.strategies()") == [
-        "shortest", "distributed", "decentralized", "centralized"]
+        "shortest",
+        "distributed",
+        "decentralized",
+        "centralized",
+    ]
 
 
 def test_positions_match_python_for_every_strategy(real_page: Page, real_run: RunFolder) -> None:

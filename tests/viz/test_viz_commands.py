@@ -24,27 +24,57 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
-def test_plot_command_writes_every_figure(fake_run_dir: Path, tmp_path: Path,
-                                          capsys: pytest.CaptureFixture[str]) -> None:
-    """``plot RUN --out DIR --format pdf --time T`` writes the six PDFs and prints their paths."""
-    args = _parser().parse_args(["plot", str(fake_run_dir), "--out", str(tmp_path), "--format", "pdf",
-                                 "--time", "60"])
+def test_plot_command_writes_every_figure(
+    fake_run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``plot RUN --out DIR --format pdf --time T`` writes six vector PDFs and prints their paths."""
+    args = _parser().parse_args(
+        ["plot", str(fake_run_dir), "--out", str(tmp_path), "--format", "pdf", "--time", "60"]
+    )
     assert args.func(args) == 0
     printed = capsys.readouterr().out.split()
     assert [Path(p).name for p in printed] == [f"{f}.pdf" for f in FIGURES]
-    assert all((tmp_path / f"{f}.pdf").read_bytes().startswith(b"%PDF") for f in FIGURES)
+    for f in FIGURES:
+        data = (tmp_path / f"{f}.pdf").read_bytes()
+        assert data.startswith(b"%PDF")
+        # Maps and lines stay vector; only a continuous colour bar may be a raster strip.
+        assert data.count(b"/Subtype /Image") <= (1 if f == "aoi" else 0), f
 
 
-def test_animate_and_replay_commands(fake_run_dir: Path, tmp_path: Path,
-                                     capsys: pytest.CaptureFixture[str]) -> None:
+def test_animate_and_replay_commands(
+    fake_run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """``animate --out x.gif`` writes a GIF; ``replay --strategy`` keeps only that strategy."""
     p = _parser()
-    args = p.parse_args(["animate", str(fake_run_dir), "--strategy", "shortest", "--out",
-                         str(tmp_path / "x.gif"), "--max-frames", "3", "--dpi", "30", "--no-progress"])
+    args = p.parse_args(
+        [
+            "animate",
+            str(fake_run_dir),
+            "--strategy",
+            "shortest",
+            "--out",
+            str(tmp_path / "x.gif"),
+            "--max-frames",
+            "3",
+            "--dpi",
+            "30",
+            "--no-progress",
+        ]
+    )
     assert args.func(args) == 0
     assert (tmp_path / "x.gif").read_bytes()[:6] in (b"GIF87a", b"GIF89a")
-    args = p.parse_args(["replay", str(fake_run_dir), "--out", str(tmp_path / "r.html"),
-                         "--strategy", "shortest", "--strategy", "decentralized"])
+    args = p.parse_args(
+        [
+            "replay",
+            str(fake_run_dir),
+            "--out",
+            str(tmp_path / "r.html"),
+            "--strategy",
+            "shortest",
+            "--strategy",
+            "decentralized",
+        ]
+    )
     assert args.func(args) == 0
     assert "r.html" in capsys.readouterr().out
     page = (tmp_path / "r.html").read_text(encoding="utf-8")

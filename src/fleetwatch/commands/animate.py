@@ -22,13 +22,22 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (the --out of fleetwatch run)")
     p.add_argument("--strategy", default=None, help="strategy (default: decentralized if present)")
-    p.add_argument("--out", metavar="FILE", default=None,
-                   help="FILE.mp4 or FILE.gif (default: RUN_DIR/<strategy>.mp4, .gif without ffmpeg)")
+    p.add_argument(
+        "--out",
+        metavar="FILE",
+        default=None,
+        help="FILE.mp4 or FILE.gif (default: RUN_DIR/<strategy>.mp4, .gif without ffmpeg)",
+    )
     p.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
-    p.add_argument("--speed", type=float, default=30.0,
-                   help="simulated seconds per video second (default 30)")
-    p.add_argument("--max-frames", type=int, default=600,
-                   help="at most this many frames; a longer run plays faster (default 600)")
+    p.add_argument(
+        "--speed", type=float, default=30.0, help="simulated seconds per video second (default 30)"
+    )
+    p.add_argument(
+        "--max-frames",
+        type=int,
+        default=600,
+        help="at most this many frames; a longer run plays faster (default 600)",
+    )
     p.add_argument("--dpi", type=int, default=100, help="resolution (default 100)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run)
@@ -51,7 +60,15 @@ def _run(args: argparse.Namespace) -> int:
     else:
         ext = ".mp4" if importlib.util.find_spec("imageio_ffmpeg") else ".gif"
         out = Path(args.run_dir) / f"{sr.name}{ext}"
-    path = animate_run(run, out, strategy=sr.name, fps=args.fps, speed=args.speed,
-                       max_frames=args.max_frames, dpi=args.dpi, progress=not args.no_progress)
+    path = animate_run(
+        run,
+        out,
+        strategy=sr.name,
+        fps=args.fps,
+        speed=args.speed,
+        max_frames=args.max_frames,
+        dpi=args.dpi,
+        progress=not args.no_progress,
+    )
     print(path)
     return 0

@@ -20,16 +20,31 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (the --out of fleetwatch run)")
-    p.add_argument("--out", metavar="DIR", default=None,
-                   help="folder for the figures (default: RUN_DIR/figures)")
-    p.add_argument("--format", choices=("png", "pdf"), default="png",
-                   help="png (raster) or pdf (vector); default png")
-    p.add_argument("--strategy", default=None,
-                   help="strategy of the snapshot and 3D view (default: decentralized if present)")
-    p.add_argument("--time", type=float, default=None, metavar="T",
-                   help="snapshot time in seconds (default: the 3D view's replanning instant)")
-    p.add_argument("--cluster", type=int, default=None, metavar="ID",
-                   help="planner call id of the 3D view (default: chosen automatically)")
+    p.add_argument(
+        "--out", metavar="DIR", default=None, help="folder for the figures (default: RUN_DIR/figures)"
+    )
+    p.add_argument(
+        "--format", choices=("png", "pdf"), default="png", help="png (raster) or pdf (vector); default png"
+    )
+    p.add_argument(
+        "--strategy",
+        default=None,
+        help="strategy of the snapshot and 3D view (default: decentralized if present)",
+    )
+    p.add_argument(
+        "--time",
+        type=float,
+        default=None,
+        metavar="T",
+        help="snapshot time in seconds (default: the 3D view's replanning instant)",
+    )
+    p.add_argument(
+        "--cluster",
+        type=int,
+        default=None,
+        metavar="ID",
+        help="planner call id of the 3D view (default: chosen automatically)",
+    )
     p.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
     p.set_defaults(func=_run)
 
@@ -45,7 +60,14 @@ def _run(args: argparse.Namespace) -> int:
 
     run = load_run(args.run_dir)
     out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
-    for path in write_figures(run, out, fmt=args.format, strategy=args.strategy,
-                              time_s=args.time, call_id=args.cluster, dpi=args.dpi):
+    for path in write_figures(
+        run,
+        out,
+        fmt=args.format,
+        strategy=args.strategy,
+        time_s=args.time,
+        call_id=args.cluster,
+        dpi=args.dpi,
+    ):
         print(path)
     return 0

@@ -20,10 +20,16 @@ def register(subparsers: Any) -> None:
         ),
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (the --out of fleetwatch run)")
-    p.add_argument("--out", metavar="FILE.html", default=None,
-                   help="output file (default: RUN_DIR/replay.html)")
-    p.add_argument("--strategy", action="append", default=None, metavar="S",
-                   help="include only this strategy (repeatable; default: all)")
+    p.add_argument(
+        "--out", metavar="FILE.html", default=None, help="output file (default: RUN_DIR/replay.html)"
+    )
+    p.add_argument(
+        "--strategy",
+        action="append",
+        default=None,
+        metavar="S",
+        help="include only this strategy (repeatable; default: all)",
+    )
     p.set_defaults(func=_run)
 
 

@@ -373,9 +373,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = True) 
                 nn - 1,
                 np.concatenate([row_of[tl[keep_t]], row_of[hl[keep_h]], row_of[tl[keep_t]]]),
                 np.concatenate([zc[keep_t], zc[keep_h], xc[keep_t]]),
-                np.concatenate(
-                    [np.ones(int(keep_t.sum())), -np.ones(int(keep_h.sum())), -waste[keep_t]]
-                ),
+                np.concatenate([np.ones(int(keep_t.sum())), -np.ones(int(keep_h.sum())), -waste[keep_t]]),
                 0.0,
                 0.0 if timing == "exact" else np.inf,
             )
@@ -443,7 +441,8 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = True) 
     weak = np.zeros(n_s, dtype=bool)
     np.logical_or.at(weak, sl[tm], r_arc[tm] < r_best[sl[tm]] - 1e-9)
     wt = weak & timed
-    sel = tm & wt[np.maximum(sl, 0)] & in_model
+    sel = tm.copy()
+    sel[tm] = wt[sl[tm]]
     wl = np.full(n_s, -1, dtype=np.int64)
     n_w = int(wt.sum())
     wl[wt] = np.arange(n_w)

@@ -1,4 +1,4 @@
-"""The fast cooperative detour planner: beam search, local search and coordinate ascent.
+"""The fast cooperative detour planner: beam search, coordinate ascent, group moves.
 
 :func:`solve_fast` returns good routes for one cluster in milliseconds, where the exact
 MILP (:mod:`fleetwatch.planner.milp`) takes seconds to minutes. It is a heuristic: no
@@ -12,35 +12,34 @@ Algorithm (details and measurements in ``docs/fast-planner.md``):
 1. **Per-drone preparation.** Ellipse pruning: keep node ``v`` only if
    ``d(O', v) + d(v, D) ≤ B·speed``; keep arc ``i → j`` only if
    ``d(O', i) + ω_ij + d(j, D) ≤ B·speed``, it does not enter ``O'`` and does not leave
-   ``D``. The kept arcs become a padded adjacency table (local node × out-arc).
+   ``D``. The kept arcs become padded tables (local node × out-arc).
 2. **Single-drone subproblem** (time-dependent orienteering over simple paths). Every
    segment's value to drone ``k`` is its *marginal* value given the scans the other
-   drones of the cluster plan (earliest scan counts): ``R(min(t, t_o)) − R(t_o)``
-   (``t_o = ∞`` and ``R(∞) := 0`` where no other drone scans it) — exactly the change
-   of the joint objective, so improving a drone's own value improves the cluster's.
+   drones plan (earliest scan counts): ``R(min(t, t_o)) − R(t_o)`` (``R(t_o) := 0``
+   where no other drone scans it) — exactly the change of the cluster's objective.
    A beam search grows partial simple paths from ``O'`` one arc per layer, keeping
    only extensions that can still reach ``D`` in budget (``t + τ + d(j, D)/v ≤ B``),
    ranked by collected value minus an opportunity cost ``ρ · t`` of the time used,
-   with at most ``cap`` partial paths per end node (diversity) and ``width`` in all.
-   Paths reaching ``D`` are completions; the best are kept.
-3. **Local search** on the best route: *segment re-routing* replaces every sub-path
-   ``route[i] → … → route[j]`` (up to a few arcs) by the best alternative found by a
-   small beam between the same two nodes that avoids the rest of the route and fits
-   the time the route has left; the whole route is re-scored exactly after each move
-   (later scans shift when a sub-path's duration changes).
-4. **Coordinate ascent** over the drones: plan drones one by one, each against the
-   scans the already planned ones make; then re-plan each drone against all others
-   until a round gives no gain. A re-plan is accepted only if the cluster's
-   evaluated reward strictly grows, so the loop terminates.
-5. **Safety net.** The result is compared with the shortest paths (evaluated the
-   same way) and the better is returned.
+   with at most ``cap`` partial paths per end node and ``width`` in all. Several
+   values of ``ρ`` run as one batched beam. Paths reaching ``D`` are completions: the
+   best becomes the drone's route, the runners-up go to its candidate pool.
+3. **Coordinate ascent** over the drones: plan them one by one, each against the
+   scans of those planned before it; then re-plan each against all others until a
+   round gives no gain (a change is kept only if the cluster's reward strictly grows).
+4. **Group moves.** Where two (or, for K = 3, three) drones must trade regions at
+   once, one-at-a-time ascent stalls; every combination of the pooled candidates of
+   each pair (triple) is scored in one vectorised pass and the best kept if it
+   improves; then the ascent resumes.
+5. **Safety net.** The result is re-evaluated and validated, compared with the
+   shortest paths, and the better is returned.
 
-Deterministic: no random draw; ties are broken by stable sorts, so the same instance
-gives the same routes (``opts.seed`` is accepted for interface symmetry and unused).
+Deterministic: no random draw, so the same instance gives the same routes
+(``opts.seed`` changes nothing).
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass
 
@@ -84,17 +83,20 @@ class FastSettings:
         Routes each beam pass adds to its drone's candidate pool (best first).
     pair_pool
         Candidates per drone tried in a pair move (best by marginal value).
+    triple_pool
+        Candidates per drone tried in a three-drone move (K = 3 only; 0 = none).
     max_pair_rounds
-        Pair-move rounds (each followed by coordinate ascent) per order.
+        Group-move rounds (each followed by coordinate ascent) per order.
     """
 
     width: int = 256
     cap: int = 6
-    rho_factors: tuple[float, ...] = (0.8, 1.2)
+    rho_factors: tuple[float, ...] = (1.0, 3.0)
     max_rounds: int = 3
     n_orders: int = 1
     pool: int = 8
     pair_pool: int = 12
+    triple_pool: int = 8
     max_pair_rounds: int = 2
 
 
@@ -133,6 +135,7 @@ class _Values:
 
 
 def _prepare(inst: PlanningInstance, k: int) -> _Drone:
+    """Ellipse-pruned graph of drone ``k`` as padded local tables."""
     net = inst.network
     dr = inst.drones[k]
     v = inst.speed_mps
@@ -150,6 +153,11 @@ def _prepare(inst: PlanningInstance, k: int) -> _Drone:
         & (head != dr.origin)
         & (tail != dr.destination)
     )
+    # The shortest path is always representable (the starting point of every search),
+    # even where rounding puts it a hair outside a budget equal to its length.
+    sp_path = sp.path(dr.origin, dr.destination)
+    keep[sp_path] = True
+    ok[net.arcs_between(sp_path[:-1], sp_path[1:])] = True
     nodes = np.flatnonzero(keep).astype(np.int64)
     n_loc = nodes.shape[0]
     g2l = np.full(net.n_nodes, -1, dtype=np.int64)
@@ -279,7 +287,8 @@ def _beam(
             # At most `cap` partial paths per (beam, end node), then `width` per beam.
             sel = _top_per_group(vn * n1 + hn, score, cap, ar)
             sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
-            pi, hn, tn, rn, vn = (x.take(sel) for x in (pi, hn, tn, rn, vn))
+            pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
+            tn, rn = tn.take(sel), rn.take(sel)
         vis = vis.take(pi, axis=0)
         vis.reshape(-1)[rowoff[: pi.shape[0]] + hn] = True
         node, t, R, var = hn, tn, rn, vn
@@ -458,59 +467,64 @@ class _Search:
         base = np.where(fin, np.minimum(self.rate[s] * np.maximum(to - b, 0.0), rmax), 0.0)
         return float((np.minimum(self.rate[s] * np.maximum(tt - b, 0.0), rmax) - base).sum())
 
-    def _ranked(self, k: int, t_other: FloatArray, current: _Cand) -> list[_Cand]:
+    def _ranked(self, k: int, t_other: FloatArray, current: _Cand, n: int) -> list[_Cand]:
         """Drone ``k``'s pool, best first by marginal value against ``t_other``."""
         pool = list(self.pools[k].values())
         vals = np.array([self._marginal(c, t_other) for c in pool])
-        out = [pool[i] for i in np.argsort(-vals, kind="stable")[: self.cfg.pair_pool]]
+        out = [pool[i] for i in np.argsort(-vals, kind="stable")[:n]]
         if not any(np.array_equal(c.route, current.route) for c in out):
             out.append(current)
         return out
 
-    def pair_move(self, cands: list[_Cand], total: float) -> tuple[list[_Cand], float, bool]:
-        """Best joint change of two drones' routes among their pools (others fixed).
+    def group_move(
+        self, cands: list[_Cand], total: float, size: int, n_pool: int
+    ) -> tuple[list[_Cand], float, bool]:
+        """Best joint change of ``size`` drones' routes among their pools (others fixed).
 
-        Coordinate ascent changes one drone at a time and stalls where two drones
-        must trade regions together; this tries every pair of pooled candidates,
-        each pool ranked by its value against the drones outside the pair.
+        Coordinate ascent changes one drone at a time and stalls where two (or three)
+        drones must trade regions together; this tries every combination of pooled
+        candidates of every group of ``size`` drones, each pool ranked by its value
+        against the drones outside the group.
         """
         improved = False
         tol = 1e-9 * max(1.0, abs(total))
-        for j in range(self.K):
-            for k in range(j + 1, self.K):
-                rest: list[_Cand | None] = [None if i in (j, k) else c for i, c in enumerate(cands)]
-                t_o = _scan_times(self.inst, rest)
-                A = self._ranked(j, t_o, cands[j])
-                Bc = self._ranked(k, t_o, cands[k])
-                v, a, b = self._best_pair(A, Bc, t_o)
-                if v > self._best_pair([cands[j]], [cands[k]], t_o)[0] + tol:
-                    trial = list(cands)
-                    trial[j], trial[k] = A[a], Bc[b]
-                    tv = _joint_value(self.inst, trial)
-                    if tv > total + tol:
-                        cands, total, improved = trial, tv, True
+        for group in itertools.combinations(range(self.K), size):
+            rest: list[_Cand | None] = [None if i in group else c for i, c in enumerate(cands)]
+            t_o = _scan_times(self.inst, rest)
+            lists = [self._ranked(k, t_o, cands[k], n_pool) for k in group]
+            v, pick = self._best_combo(lists, t_o)
+            if v > self._best_combo([[cands[k]] for k in group], t_o)[0] + tol:
+                trial = list(cands)
+                for k, lst, i in zip(group, lists, pick, strict=True):
+                    trial[k] = lst[i]
+                tv = _joint_value(self.inst, trial)
+                if tv > total + tol:
+                    cands, total, improved = trial, tv, True
+                    tol = 1e-9 * max(1.0, abs(total))
         return cands, total, improved
 
-    def _best_pair(self, A: list[_Cand], Bc: list[_Cand], t_o: FloatArray) -> tuple[float, int, int]:
-        """Vectorised: value of every pair (a, b) on the segments they touch, the best."""
-        segs = np.unique(np.concatenate([c.segs for c in A + Bc]))
+    def _best_combo(self, lists: list[list[_Cand]], t_o: FloatArray) -> tuple[float, tuple[int, ...]]:
+        """Vectorised: reward of every combination (one candidate per list) on the
+        segments they touch, with the others scanning at ``t_o``; the best."""
+        segs = np.unique(np.concatenate([c.segs for lst in lists for c in lst]))
         if segs.size == 0:
-            return 0.0, 0, 0
-
-        def times(cs: list[_Cand]) -> FloatArray:
-            m = np.full((len(cs), segs.shape[0]), np.inf)
-            for i, c in enumerate(cs):
+            return 0.0, (0,) * len(lists)
+        n = len(lists)
+        tmin = np.broadcast_to(t_o[segs], (1,) * n + (segs.shape[0],))
+        for d, lst in enumerate(lists):
+            m = np.full((len(lst), segs.shape[0]), np.inf)
+            for i, c in enumerate(lst):
                 if c.segs.size:
                     m[i, np.searchsorted(segs, c.segs)] = c.t_abs
-            return m
-
-        tmin = np.minimum(np.minimum(times(A)[:, None, :], times(Bc)[None, :, :]), t_o[segs])
+            shape = [1] * n + [segs.shape[0]]
+            shape[d] = len(lst)
+            tmin = np.minimum(tmin, m.reshape(shape))
         b = self.inst.last_visit[segs]
         with np.errstate(invalid="ignore"):
             r = np.minimum(self.rate[segs] * np.maximum(tmin - b, 0.0), self.inst.info.r_max[segs])
-        val = np.where(np.isfinite(tmin), r, 0.0).sum(axis=2)
-        a, bi = divmod(int(np.argmax(val)), val.shape[1])
-        return float(val[a, bi]), a, bi
+        val = np.where(np.isfinite(tmin), r, 0.0).sum(axis=-1)
+        pick = np.unravel_index(int(np.argmax(val)), val.shape)
+        return float(val[pick]), tuple(int(i) for i in pick)
 
 
 def _orders(K: int, n: int) -> list[list[int]]:
@@ -559,7 +573,12 @@ def solve_fast(
     for order in _orders(K, cfg.n_orders) if K else []:
         cands, total = search.ascent(search.sequential(order), order)
         for _ in range(cfg.max_pair_rounds if K > 1 else 0):
-            cands, total, improved = search.pair_move(cands, total)
+            cands, total, improved = search.group_move(cands, total, 2, cfg.pair_pool)
+            if K == 3 and cfg.triple_pool > 0:
+                # Three drones trading regions at once (K = 3 only: C(K, 3) groups of
+                # triple_pool³ combinations get expensive beyond).
+                cands, total, imp3 = search.group_move(cands, total, 3, cfg.triple_pool)
+                improved |= imp3
             if not improved:
                 break
             pair_moves += 1

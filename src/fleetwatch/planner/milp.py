@@ -36,13 +36,15 @@ from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
 
-__all__ = ["build_model", "extract_routes", "solve_milp"]
+__all__ = ["TIME_FLOW_DEFAULT", "build_model", "extract_routes", "solve_milp"]
 
 IntArray = npt.NDArray[np.int64]
 
 # HiGHS presolve rule that, with a MIP start, once made 1.16.0 report an objective its
 # solution did not reach (docs/planner.md, "pitfalls").
 _PRESOLVE_RULE_OFF_WITH_START = 32768
+TIME_FLOW_DEFAULT = True
+"""Whether :func:`solve_milp` adds the arc-time flow extension (docs/planner.md)."""
 # Planned and re-evaluated rewards may differ by solver tolerances only.
 _MISMATCH_REL = 1e-5
 
@@ -121,12 +123,12 @@ def _warm_routes(sub: PlanningInstance, opts: PlannerOptions) -> tuple[list[IntA
         routes = [np.asarray(r, dtype=np.int64) for r in res.routes]
         if len(routes) == len(sub.drones) and _usable(sub, routes):
             return routes, "fast"
-    except Exception:  # noqa: BLE001 - a failing warm start must not stop the MILP
+    except Exception:  # a failing warm start must not stop the MILP
         pass
     return _shortest(sub), "shortest"
 
 
-def solve_milp(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
+def solve_milp(sub: PlanningInstance, opts: PlannerOptions, *, time_flow: bool | None = None) -> PlanResult:
     """Solve the paper's MILP for one cluster on HiGHS.
 
     Parameters
@@ -139,6 +141,9 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
     opts
         ``timing``, ``time_limit_s``, ``mip_rel_gap``, ``threads``, ``node_limit``,
         ``fallback``, ``warm_start``, ``seed``.
+    time_flow
+        Add the arc-time flow extension (:data:`TIME_FLOW_DEFAULT` if ``None``); a
+        switch for the benchmark, the model's optimum is the same either way.
 
     Returns
     -------
@@ -167,7 +172,9 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
         inst = _fold_fixed(sub, modelled, base)
         extra["fixed_drones"] = [k for k in range(len(sub.drones)) if k not in modelled]
 
-    model = build_model(inst, opts.timing)
+    tf = TIME_FLOW_DEFAULT if time_flow is None else time_flow
+    extra["time_flow"] = tf
+    model = build_model(inst, opts.timing, time_flow=tf)
     extra["build_s"] = time.perf_counter() - t0
     extra["dropped_segments"] = model.dropped_segments
     extra["modelled_segments"] = int(model.segs.shape[0])
@@ -247,9 +254,7 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
     return finish(best[2], RouteStatus.FEASIBLE)
 
 
-def _reason(
-    status_h: str, routes: list[IntArray] | None, why: str, info: dict[str, Any]
-) -> str:
+def _reason(status_h: str, routes: list[IntArray] | None, why: str, info: dict[str, Any]) -> str:
     if status_h == "Optimal" and routes is not None:
         return "HiGHS reported optimal but its routes do not reach the reported objective"
     if routes is None and why:
@@ -332,9 +337,7 @@ def _run_highs(
             info["error"] = "passModel rejected the model"
             return "Error", None, info
         int_cols = np.flatnonzero(model.integer).astype(np.int32)
-        h.changeColsIntegrality(
-            int_cols.shape[0], int_cols, np.ones(int_cols.shape[0], dtype=np.uint8)
-        )
+        h.changeColsIntegrality(int_cols.shape[0], int_cols, np.ones(int_cols.shape[0], dtype=np.uint8))
         if warm is not None:
             vec = warm_start_vector(inst, model, warm)
             if vec is not None:
@@ -363,7 +366,7 @@ def _run_highs(
         if np.isfinite(bound) and abs(bound) < 1e30:
             info["bound"] = bound
         return status, values, info
-    except Exception as exc:  # noqa: BLE001 - HiGHS failures become a fallback
+    except Exception as exc:  # HiGHS failures become a fallback
         info["error"] = f"{exc.__class__.__name__}: {exc}"
         extra["highs_status"] = "Error"
         return "Error", None, info

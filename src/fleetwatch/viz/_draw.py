@@ -33,13 +33,20 @@ def segment_lines(network: RoadNetwork) -> npt.NDArray[np.float64]:
     return np.stack([xy[network.seg_u], xy[network.seg_v]], axis=1)
 
 
-def network_collection(network: RoadNetwork, *, colors: Any = NETWORK, linewidths: Any = 0.6,
-                       zorder: float = 1.0, gid: str = "network") -> LineCollection:
+def network_collection(
+    network: RoadNetwork,
+    *,
+    colors: Any = NETWORK,
+    linewidths: Any = 0.6,
+    zorder: float = 1.0,
+    gid: str = "network",
+) -> LineCollection:
     """The road segments as one :class:`LineCollection` (map coordinates)."""
     # colors=None leaves the colours to a colour map (set_array); explicit colours win over it.
     kw = {} if colors is None else {"colors": colors}
-    lc = LineCollection(list(segment_lines(network)), linewidths=linewidths, zorder=zorder,
-                        capstyle="round", **kw)
+    lc = LineCollection(
+        list(segment_lines(network)), linewidths=linewidths, zorder=zorder, capstyle="round", **kw
+    )
     lc.set_gid(gid)
     return lc
 

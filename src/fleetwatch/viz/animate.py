@@ -1,7 +1,7 @@
 """An animation of one strategy of a run (like the paper's demo video).
 
 Drones move along the streets, coloured by leg, inside their communication disks;
-drones that merge and replan are ringed in vermillion with links between the members
+drones that merge and replan are ringed in vermillion, members in range linked,
 for :data:`HIGHLIGHT_S` seconds; flown segments light up in blue and fade back to grey
 over the saturation time τ_sat; a clock and the running information gain are shown.
 MP4 is written with the ffmpeg binary of the ``imageio-ffmpeg`` package (extra
@@ -31,9 +31,7 @@ HIGHLIGHT_S = 20.0
 """How long (simulated seconds) a merge stays highlighted."""
 
 
-def frame_times(
-    horizon_s: float, *, fps: float, speed: float, max_frames: int
-) -> npt.NDArray[np.float64]:
+def frame_times(horizon_s: float, *, fps: float, speed: float, max_frames: int) -> npt.NDArray[np.float64]:
     """Times of the frames: ``speed`` simulated seconds per real second at ``fps``.
 
     At most ``max_frames`` frames: if the run is longer, the step grows so that the
@@ -84,14 +82,29 @@ class FleetAnimation:
         n = self.sr.drone_ids.shape[0]
         R = 2.0 * run.comm_range_m
         self.disks = EllipseCollection(
-            np.full(n, R), np.full(n, R), np.zeros(n), units="xy", offsets=np.zeros((n, 2)),
-            offset_transform=ax.transData, facecolors=(0.0, 0.45, 0.7, 0.05),
-            edgecolors="#777777", linewidths=0.6, zorder=2)
+            np.full(n, R),
+            np.full(n, R),
+            np.zeros(n),
+            units="xy",
+            offsets=np.zeros((n, 2)),
+            offset_transform=ax.transData,
+            facecolors=(0.0, 0.45, 0.7, 0.05),
+            edgecolors="#777777",
+            linewidths=0.6,
+            zorder=2,
+        )
         ax.add_collection(self.disks)
         self.links = LineCollection([], colors=HIGHLIGHT, linewidths=1.6, zorder=3)
         ax.add_collection(self.links)
-        self.drones = ax.scatter(np.zeros(n), np.zeros(n), s=36, c=[LEG_COLORS["idle"]] * n,
-                                 edgecolors="black", linewidths=0.7, zorder=5)
+        self.drones = ax.scatter(
+            np.zeros(n),
+            np.zeros(n),
+            s=36,
+            c=[LEG_COLORS["idle"]] * n,
+            edgecolors="black",
+            linewidths=0.7,
+            zorder=5,
+        )
         map_axes(ax, net)
         # No ticks (they cost more to draw than the fleet); a scale bar instead.
         ax.set_axis_off()
@@ -100,15 +113,32 @@ class FleetAnimation:
             AnchoredSizeBar,
         )
 
-        ax.add_artist(AnchoredSizeBar(ax.transData, bar_m, f"{bar_m:.0f} m", "lower right",
-                                      pad=0.4, frameon=False, size_vertical=bar_m / 40))
-        self.clock = ax.text(0.01, 0.99, "", transform=ax.transAxes, va="top", ha="left",
-                             fontsize=9, family="monospace",
-                             bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"})
+        ax.add_artist(
+            AnchoredSizeBar(
+                ax.transData,
+                bar_m,
+                f"{bar_m:.0f} m",
+                "lower right",
+                pad=0.4,
+                frameon=False,
+                size_vertical=bar_m / 40,
+            )
+        )
+        self.clock = ax.text(
+            0.01,
+            0.99,
+            "",
+            transform=ax.transAxes,
+            va="top",
+            ha="left",
+            fontsize=9,
+            family="monospace",
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
+        )
         ax.set_title(f"{self.sr.name} — {n} drones")
         self._t_gain, self._gain = self.sr.cumulative_info_gain()
         ev = self.sr.events
-        m = ev["kind"] == "merge"
+        m = self.sr.cluster_events()
         self._merge_t = ev["time_s"][m]
         self._merge_cluster = ev["cluster"][m]
         tr = self.sr.trajectory
@@ -137,10 +167,18 @@ class FleetAnimation:
         ringed: set[int] = set()
         links = []
         for cl in set(self._merge_cluster[recent].tolist()):
-            members = [index[int(m)] for m in cl.split(";") if m.strip().lstrip("-").isdigit()
-                       and int(m) in index]
+            members = [
+                index[int(m)] for m in cl.split(";") if m.strip().lstrip("-").isdigit() and int(m) in index
+            ]
             ringed.update(members)
-            links += [[pos[a], pos[b]] for i, a in enumerate(members) for b in members[i + 1:]]
+            # Link members in range of each other: the communication graph of the cluster
+            # (all pairs would be a tangle for the large clusters of a 30-drone fleet).
+            links += [
+                [pos[a], pos[b]]
+                for i, a in enumerate(members)
+                for b in members[i + 1 :]
+                if np.hypot(*(pos[a] - pos[b])) <= self.run.comm_range_m
+            ]
         self.links.set_segments(links)
         self.disks.set_edgecolor([HIGHLIGHT if i in ringed else "#777777" for i in range(len(pos))])
         self.disks.set_linewidth([2.0 if i in ringed else 0.6 for i in range(len(pos))])
@@ -168,9 +206,18 @@ def _writer(out: Path, fps: int) -> tuple[Any, dict[str, Any]]:
     raise ConfigError(f"animation file {out.name!r} must end in .mp4 or .gif")
 
 
-def animate_run(run: RunFolder, out: str | Path, *, strategy: str | None = None, fps: int = 10,
-                speed: float = 30.0, max_frames: int = 600, dpi: int = 100, progress: bool = True,
-                on_frame: Callable[[int, float], None] | None = None) -> Path:
+def animate_run(
+    run: RunFolder,
+    out: str | Path,
+    *,
+    strategy: str | None = None,
+    fps: int = 10,
+    speed: float = 30.0,
+    max_frames: int = 600,
+    dpi: int = 100,
+    progress: bool = True,
+    on_frame: Callable[[int, float], None] | None = None,
+) -> Path:
     """Write the animation of one strategy to ``out`` (``.mp4`` or ``.gif``).
 
     Parameters
@@ -214,9 +261,11 @@ def animate_run(run: RunFolder, out: str | Path, *, strategy: str | None = None,
     anim.fig.set_layout_engine("none")
     times = frame_times(anim.sr.horizon_s, fps=fps, speed=speed, max_frames=max_frames)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context(cast(Any, rc)), writer.saving(anim.fig, str(path), dpi), tqdm(
-        total=times.size, unit="frame", desc=f"animate {anim.sr.name}", disable=not progress
-    ) as bar:
+    with (
+        matplotlib.rc_context(cast(Any, rc)),
+        writer.saving(anim.fig, str(path), dpi),
+        tqdm(total=times.size, unit="frame", desc=f"animate {anim.sr.name}", disable=not progress) as bar,
+    ):
         for i, t in enumerate(times):
             anim.update(float(t))
             writer.grab_frame()

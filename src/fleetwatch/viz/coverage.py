@@ -64,7 +64,7 @@ def plot_coverage(run: RunFolder, strategies: Sequence[str] | None = None) -> Fi
         mappable = lc
         map_axes(ax, net)
         ax.set_title(f"{name}: coverage {100.0 * seen.mean():.1f} %")
-    for ax in axes[len(names):]:
+    for ax in axes[len(names) :]:
         ax.set_visible(False)
     if mappable is not None:
         cb = fig.colorbar(mappable, ax=list(axes[: len(names)]), shrink=0.8, ticks=[1, 2, 3.5, 5.5])
@@ -101,7 +101,7 @@ def plot_aoi(run: RunFolder, strategies: Sequence[str] | None = None) -> Figure:
         mappable = lc
         map_axes(ax, net)
         ax.set_title(f"{name}: mean age {age_min.mean():.1f} min")
-    for ax in axes[len(names):]:
+    for ax in axes[len(names) :]:
         ax.set_visible(False)
     if mappable is not None:
         cb = fig.colorbar(mappable, ax=list(axes[: len(names)]), shrink=0.8)

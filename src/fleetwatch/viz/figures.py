@@ -27,9 +27,16 @@ def _save(fig: Figure, path: Path, dpi: int) -> Path:
     return path
 
 
-def write_figures(run: RunFolder, out_dir: str | Path, *, fmt: str = "png",
-                  strategy: str | None = None, time_s: float | None = None,
-                  call_id: int | None = None, dpi: int = 150) -> list[Path]:
+def write_figures(
+    run: RunFolder,
+    out_dir: str | Path,
+    *,
+    fmt: str = "png",
+    strategy: str | None = None,
+    time_s: float | None = None,
+    call_id: int | None = None,
+    dpi: int = 150,
+) -> list[Path]:
     """Draw all figures of a run and save them as ``out_dir/<name>.<fmt>``.
 
     Parameters
@@ -71,8 +78,10 @@ def write_figures(run: RunFolder, out_dir: str | Path, *, fmt: str = "png",
     if t is None and cid is not None:
         hit = np.flatnonzero(sr.planner_calls["call_id"] == cid)
         t = float(sr.planner_calls["time_s"][hit[0]]) if hit.size else None
-    written = [_save(plot_info_gain(run), out / f"info_gain.{fmt}", dpi),
-               _save(plot_snapshot(run, sr.name, t), out / f"snapshot.{fmt}", dpi)]
+    written = [
+        _save(plot_info_gain(run), out / f"info_gain.{fmt}", dpi),
+        _save(plot_snapshot(run, sr.name, t), out / f"snapshot.{fmt}", dpi),
+    ]
     if cid is not None:
         written.append(_save(plot_spacetime(run, sr.name, cid), out / f"spacetime.{fmt}", dpi))
     written.append(_save(plot_coverage(run), out / f"coverage.{fmt}", dpi))

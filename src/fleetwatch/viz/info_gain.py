@@ -37,8 +37,15 @@ def plot_info_gain(run: RunFolder, strategies: Sequence[str] | None = None) -> F
     for k, name in enumerate(names):
         sr = run.strategy(name)
         t, g = sr.cumulative_info_gain()
-        ax.step(t / 60.0, g, where="post", color=strategy_color(name, k), lw=1.8,
-                label=f"{name} (total {g[-1]:,.0f})", gid=f"info-gain-{name}")
+        ax.step(
+            t / 60.0,
+            g,
+            where="post",
+            color=strategy_color(name, k),
+            lw=1.8,
+            label=f"{name} (total {g[-1]:,.0f})",
+            gid=f"info-gain-{name}",
+        )
     ax.set_xlabel("time (min)")
     ax.set_ylabel("cumulative information gain (units)")
     ax.set_xlim(left=0.0)

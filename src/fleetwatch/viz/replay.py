@@ -73,8 +73,12 @@ def _strategy_data(run: RunFolder, sr: StrategyRun, k: int) -> dict[str, Any]:
     gap[1:][same[1:]] = ts[1:][same[1:]] - te[:-1][same[1:]]
     counts = [int((tr["drone"] == d).sum()) for d in ids]
     leg_code = {leg: i for i, leg in enumerate(LEGS)}
-    start = {int(d): (int(n), float(b)) for d, n, b in zip(
-        sr.drones["drone"], sr.drones["start_node"], sr.drones["start_battery_pct"], strict=True)}
+    start = {
+        int(d): (int(n), float(b))
+        for d, n, b in zip(
+            sr.drones["drone"], sr.drones["start_node"], sr.drones["start_battery_pct"], strict=True
+        )
+    }
     first_rows = np.cumsum([0, *counts])[:-1]
     node0, bat0 = [], []
     for d, r0, c in zip(ids, first_rows, counts, strict=True):
@@ -88,12 +92,13 @@ def _strategy_data(run: RunFolder, sr: StrategyRun, k: int) -> dict[str, Any]:
         cs = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_start")])
         ce = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_end")])
         charge.append([_times(cs), _times(ce)])
-    m = ev["kind"] == "merge"
+    m = sr.cluster_events()
     clusters = sorted(set(ev["cluster"][m].tolist()))
     cidx = {c: i for i, c in enumerate(clusters)}
     # One merge per (time, cluster): the events log one row per member.
-    merges = sorted({(int(t), cidx[c]) for t, c in zip(_times(ev["time_s"][m]), ev["cluster"][m],
-                                                       strict=True)})
+    merges = sorted(
+        {(int(t), cidx[c]) for t, c in zip(_times(ev["time_s"][m]), ev["cluster"][m], strict=True)}
+    )
     pr = sr.parcels
     metrics = {k2: v for k2, v in sr.metrics.items() if isinstance(v, int | float | str | bool)}
     return {
@@ -168,13 +173,20 @@ def replay_html(run: RunFolder, strategies: list[str] | None = None) -> str:
     data = json.dumps(replay_data(run, strategies), separators=(",", ":"), ensure_ascii=False)
     data = data.replace("</", "<\\/")  # never close the script element early
     colors = {
-        "legs": LEG_COLORS, "network": NETWORK, "highlight": HIGHLIGHT, "origin": ORIGIN,
-        "destination": DESTINATION, "station": STATION, "fresh": OKABE_ITO["blue"],
+        "legs": LEG_COLORS,
+        "network": NETWORK,
+        "highlight": HIGHLIGHT,
+        "origin": ORIGIN,
+        "destination": DESTINATION,
+        "station": STATION,
+        "fresh": OKABE_ITO["blue"],
     }
     title = html.escape(f"fleetwatch replay — {run.path.name}")
-    return (_TEMPLATE.replace("__TITLE__", title)
-            .replace("__COLORS__", json.dumps(colors))
-            .replace("__DATA__", data))
+    return (
+        _TEMPLATE.replace("__TITLE__", title)
+        .replace("__COLORS__", json.dumps(colors))
+        .replace("__DATA__", data)
+    )
 
 
 def write_replay(run: RunFolder, out: str | Path, strategies: list[str] | None = None) -> Path:
@@ -429,7 +441,9 @@ _TEMPLATE = r"""<!DOCTYPE html>
       const pts = m.members.filter(d => index.has(d)).map(d => positions[index.get(d)]);
       m.members.forEach(d => ringed.add(d));
       ctx.beginPath();
+      // Members in range of each other: the cluster's communication graph.
       for (let a = 0; a < pts.length; a++) for (let b = a + 1; b < pts.length; b++) {
+        if (Math.hypot(pts[a].x - pts[b].x, pts[a].y - pts[b].y) > D.commRange) continue;
         ctx.moveTo(sx(pts[a].x), sy(pts[a].y)); ctx.lineTo(sx(pts[b].x), sy(pts[b].y));
       }
       ctx.stroke();

@@ -55,19 +55,45 @@ LEGS = ("pickup", "deliver", "charge")
 # Column kinds: "i" integer, "f" float, "s" string.
 SCHEMAS: dict[str, dict[str, str]] = {
     "trajectory": {
-        "drone": "i", "t_start_s": "f", "t_end_s": "f", "from_node": "i", "to_node": "i",
-        "segment": "i", "leg": "s", "battery_pct": "f", "parcel": "i", "info_gain": "f",
+        "drone": "i",
+        "t_start_s": "f",
+        "t_end_s": "f",
+        "from_node": "i",
+        "to_node": "i",
+        "segment": "i",
+        "leg": "s",
+        "battery_pct": "f",
+        "parcel": "i",
+        "info_gain": "f",
     },
     "events": {"time_s": "f", "drone": "i", "kind": "s", "parcel": "i", "node": "i", "cluster": "s"},
     "planner_calls": {
-        "call_id": "i", "time_s": "f", "trigger": "s", "members": "s", "k": "i", "planner": "s",
-        "status": "s", "objective": "f", "objective_shortest": "f", "gap": "f", "cpu_s": "f",
-        "wall_s": "f", "fallback_reason": "s",
+        "call_id": "i",
+        "time_s": "f",
+        "trigger": "s",
+        "members": "s",
+        "k": "i",
+        "planner": "s",
+        "status": "s",
+        "objective": "f",
+        "objective_shortest": "f",
+        "gap": "f",
+        "cpu_s": "f",
+        "wall_s": "f",
+        "fallback_reason": "s",
     },
     "plans": {"call_id": "i", "drone": "i", "kind": "s", "seq": "i", "node": "i", "t_s": "f"},
     "parcels": {
-        "parcel": "i", "release_s": "f", "origin": "i", "destination": "i", "drone": "i",
-        "pickup_s": "f", "delivered_s": "f", "shortest_s": "f", "flown_s": "f", "delay_pct": "f",
+        "parcel": "i",
+        "release_s": "f",
+        "origin": "i",
+        "destination": "i",
+        "drone": "i",
+        "pickup_s": "f",
+        "delivered_s": "f",
+        "shortest_s": "f",
+        "flown_s": "f",
+        "delay_pct": "f",
     },
     "drones": {"drone": "i", "start_node": "i", "start_battery_pct": "f"},
 }
@@ -242,6 +268,12 @@ class StrategyRun:
         return np.bincount(seg, minlength=n_segments).astype(np.int64)[:n_segments]
 
     # ------------------------------------------------------------------ drones
+    def cluster_events(self) -> npt.NDArray[np.bool_]:
+        """Mask of events that mark a cluster forming: ``merge``, or a ``replan`` of ≥ 2 drones."""
+        ev = self.events
+        joint = np.char.find(ev["cluster"].astype(str), ";") >= 0
+        return np.asarray((ev["kind"] == "merge") | ((ev["kind"] == "replan") & joint))
+
     @property
     def drone_ids(self) -> IntArray:
         """Ids of all drones (from ``drones.parquet``, else the trajectory)."""
@@ -253,9 +285,12 @@ class StrategyRun:
         if "drones" in self._index:
             return self._index["drones"]
         tr = self.trajectory
-        start = {int(d): (int(n), float(b)) for d, n, b in zip(
-            self.drones["drone"], self.drones["start_node"], self.drones["start_battery_pct"],
-            strict=True)}
+        start = {
+            int(d): (int(n), float(b))
+            for d, n, b in zip(
+                self.drones["drone"], self.drones["start_node"], self.drones["start_battery_pct"], strict=True
+            )
+        }
         ev = self.events
         out: dict[int, Any] = {}
         for d in self.drone_ids:
@@ -270,8 +305,17 @@ class StrategyRun:
             cs = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_start")])
             ce = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_end")])
             node0, bat0 = start.get(d, (int(tr["from_node"][rows[0]]) if rows.size else -1, 100.0))
-            out[d] = {"rows": rows, "ts": ts, "te": te, "b0": b0, "b1": b1,
-                      "cs": cs, "ce": ce, "node0": node0, "bat0": bat0}
+            out[d] = {
+                "rows": rows,
+                "ts": ts,
+                "te": te,
+                "b0": b0,
+                "b1": b1,
+                "cs": cs,
+                "ce": ce,
+                "node0": node0,
+                "bat0": bat0,
+            }
         self._index["drones"] = out
         return out
 
@@ -493,5 +537,6 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
             metrics=dict(metrics),
             consumption_pct_per_min=params.fleet.consumption_pct_per_min,
         )
-    return RunFolder(path=root, params=params, summary=dict(summary), stations=stations,
-                     runs=runs, _network=network)
+    return RunFolder(
+        path=root, params=params, summary=dict(summary), stations=stations, runs=runs, _network=network
+    )

@@ -69,7 +69,7 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
     t = 0.5 * sr.horizon_s if t is None else float(t)
     o = origin(net)
     xy = net.xy - o
-    fig = new_figure(7.2, 6.0)
+    fig = new_figure(8.6, 6.0)
     ax = fig.add_subplot()
     ax.add_collection(network_collection(net, linewidths=0.5))
     states = sr.state_at(t, net.xy)
@@ -83,29 +83,38 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
             by_leg.setdefault(leg, []).append(xy[[tr["from_node"][r], tr["to_node"][r]]])
     for leg, segs in by_leg.items():
         if segs:
-            ax.add_collection(LineCollection(segs, colors=LEG_COLORS.get(leg, "#7F7F7F"),
-                                             linewidths=2.2, zorder=3, gid=f"leg-{leg}"))
+            ax.add_collection(
+                LineCollection(
+                    segs, colors=LEG_COLORS.get(leg, "#7F7F7F"), linewidths=2.2, zorder=3, gid=f"leg-{leg}"
+                )
+            )
     # Drones in a merge during the last 30 s are highlighted (members from the cluster
     # column: the simulator logs one merge row per cluster with drone -1).
     ev = sr.events
-    recent = (ev["kind"] == "merge") & (ev["time_s"] <= t + 1e-6) & (ev["time_s"] > t - 30.0)
+    recent = sr.cluster_events() & (ev["time_s"] <= t + 1e-6) & (ev["time_s"] > t - 30.0)
     merged = set(int(d) for d in ev["drone"][recent] if d >= 0)
     for cl in ev["cluster"][recent]:
         merged.update(int(m) for m in str(cl).split(";") if m.strip().lstrip("-").isdigit())
     R = run.comm_range_m
     disks = [Circle((float(x), float(y)), R) for x, y in pos]
     edge = [HIGHLIGHT if int(d) in merged else "#555555" for d in states.drone]
-    pc = PatchCollection(disks, facecolors=(0.0, 0.45, 0.7, 0.06), edgecolors=edge,
-                         linewidths=[1.6 if int(d) in merged else 0.6 for d in states.drone],
-                         zorder=2)
+    pc = PatchCollection(
+        disks,
+        facecolors=(0.0, 0.45, 0.7, 0.06),
+        edgecolors=edge,
+        linewidths=[1.6 if int(d) in merged else 0.6 for d in states.drone],
+        zorder=2,
+    )
     pc.set_gid("comm-disks")
     ax.add_collection(pc)
     colors = [LEG_COLORS.get(str(s), LEG_COLORS["idle"]) for s in states.state]
-    ax.scatter(pos[:, 0], pos[:, 1], s=46, c=colors, edgecolors="black", linewidths=0.8,
-               zorder=6, gid="drones")
+    ax.scatter(
+        pos[:, 0], pos[:, 1], s=46, c=colors, edgecolors="black", linewidths=0.8, zorder=6, gid="drones"
+    )
     for d, (x, y) in zip(states.drone, pos, strict=True):
-        ax.annotate(str(int(d)), (float(x), float(y)), xytext=(4, 4), textcoords="offset points",
-                    fontsize=7, zorder=7)
+        ax.annotate(
+            str(int(d)), (float(x), float(y)), xytext=(4, 4), textcoords="offset points", fontsize=7, zorder=7
+        )
     # Parcels open at t.
     pr = sr.parcels
     if len(pr):
@@ -114,10 +123,28 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
         undelivered = released & ~(pr["delivered_s"] <= t)
         og = xy[pr["origin"][waiting]]
         de = xy[pr["destination"][undelivered]]
-        ax.scatter(og[:, 0], og[:, 1], marker="^", s=40, c=ORIGIN, edgecolors="black",
-                   linewidths=0.5, zorder=5, gid="origins")
-        ax.scatter(de[:, 0], de[:, 1], marker="s", s=34, c=DESTINATION, edgecolors="black",
-                   linewidths=0.5, zorder=5, gid="destinations")
+        ax.scatter(
+            og[:, 0],
+            og[:, 1],
+            marker="^",
+            s=40,
+            c=ORIGIN,
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=5,
+            gid="origins",
+        )
+        ax.scatter(
+            de[:, 0],
+            de[:, 1],
+            marker="s",
+            s=34,
+            c=DESTINATION,
+            edgecolors="black",
+            linewidths=0.5,
+            zorder=5,
+            gid="destinations",
+        )
     if run.stations.size:
         st = xy[run.stations]
         ax.scatter(st[:, 0], st[:, 1], marker="P", s=70, c=STATION, zorder=5, gid="stations")
@@ -127,12 +154,12 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
         Line2D([], [], color=LEG_COLORS["pickup"], lw=2.2, label="to pickup"),
         Line2D([], [], color=LEG_COLORS["charge"], lw=2.2, label="to charger"),
         Line2D([], [], ls="", marker="o", mfc="white", mec="black", label="drone"),
-        Patch(facecolor=(0.0, 0.45, 0.7, 0.06), edgecolor="#555555",
-              label=f"comm. range {R:.0f} m"),
+        Patch(facecolor=(0.0, 0.45, 0.7, 0.06), edgecolor="#555555", label=f"comm. range {R:.0f} m"),
         Line2D([], [], ls="", marker="^", mfc=ORIGIN, mec="black", label="parcel origin"),
         Line2D([], [], ls="", marker="s", mfc=DESTINATION, mec="black", label="parcel destination"),
         Line2D([], [], ls="", marker="P", color=STATION, label="charging station"),
     ]
-    ax.legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
+    # Outside the map: a busy fleet fills every corner of it.
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, borderaxespad=0.0)
     ax.set_title(f"{sr.name}: fleet at t = {t:.0f} s ({t / 60:.1f} min)")
     return fig

@@ -15,8 +15,10 @@ from fleetwatch.viz.runfolder import RunFolder, RunFolderError, StrategyRun
 
 __all__ = ["choose_call", "plot_spacetime"]
 
-_DRONE_COLORS = [OKABE_ITO[k] for k in ("blue", "orange", "bluish_green", "reddish_purple",
-                                        "vermillion", "sky_blue", "black")]
+_DRONE_COLORS = [
+    OKABE_ITO[k]
+    for k in ("blue", "orange", "bluish_green", "reddish_purple", "vermillion", "sky_blue", "black")
+]
 
 
 def choose_call(sr: StrategyRun) -> int:
@@ -39,8 +41,12 @@ def choose_call(sr: StrategyRun) -> int:
         if cid not in with_plans:
             continue
         gain = float(pc["objective"][i] - pc["objective_shortest"][i])
-        key = (int(pc["k"][i]), int(pc["trigger"][i] == "merge"),
-               gain if np.isfinite(gain) else -np.inf, -cid)
+        key = (
+            int(pc["k"][i]),
+            int(pc["trigger"][i] == "merge"),
+            gain if np.isfinite(gain) else -np.inf,
+            -cid,
+        )
         if best is None or key > best:
             best = key
     if best is None:
@@ -51,8 +57,9 @@ def choose_call(sr: StrategyRun) -> int:
     return -best[3]
 
 
-def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | None = None,
-                   *, before_s: float = 300.0) -> Figure:
+def plot_spacetime(
+    run: RunFolder, strategy: str | None = None, call_id: int | None = None, *, before_s: float = 300.0
+) -> Figure:
     """Draw the planned routes of one planner call in (x, y, time).
 
     For each drone of the call: its planned route from the call (solid), its shortest
@@ -120,8 +127,10 @@ def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | N
         flown = (tr["drone"] == d) & (tr["t_end_s"] <= t_call + 1e-9) & (tr["t_end_s"] > t_call - before_s)
         if flown.any():
             rows = np.flatnonzero(flown)
-            segs = [[(*xy[tr["from_node"][r]], tr["t_start_s"][r]), (*xy[tr["to_node"][r]], tr["t_end_s"][r])]
-                    for r in rows]
+            segs = [
+                [(*xy[tr["from_node"][r]], tr["t_start_s"][r]), (*xy[tr["to_node"][r]], tr["t_end_s"][r])]
+                for r in rows
+            ]
             lc = Line3DCollection(segs, colors=color, linewidths=1.0, alpha=0.45)
             lc.set_gid(f"flown-{d}")
             ax.add_collection3d(lc)
@@ -140,8 +149,7 @@ def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | N
         roads.set_gid("floor-roads")
         ax.add_collection3d(roads)
     gx, gy = np.meshgrid([lo[0], hi[0]], [lo[1], hi[1]])
-    plane = ax.plot_surface(gx, gy, np.full_like(gx, t_call), color=HIGHLIGHT, alpha=0.22,
-                            shade=False)
+    plane = ax.plot_surface(gx, gy, np.full_like(gx, t_call), color=HIGHLIGHT, alpha=0.22, shade=False)
     plane.set_gid("replan-plane")
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
@@ -149,8 +157,10 @@ def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | N
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("time (s)")
-    handles: list[Artist] = [Line2D([], [], color=_DRONE_COLORS[k % len(_DRONE_COLORS)], lw=2.2,
-                      label=f"drone {d}") for k, d in enumerate(drones)]
+    handles: list[Artist] = [
+        Line2D([], [], color=_DRONE_COLORS[k % len(_DRONE_COLORS)], lw=2.2, label=f"drone {d}")
+        for k, d in enumerate(drones)
+    ]
     handles += [
         Line2D([], [], color="black", lw=2.2, label="planned route"),
         Line2D([], [], color="black", lw=1.4, ls="--", label="shortest path"),
@@ -159,7 +169,6 @@ def plot_spacetime(run: RunFolder, strategy: str | None = None, call_id: int | N
     ]
     ax.legend(handles=handles, loc="upper left", fontsize=7)
     trig = str(pc["trigger"][row])
-    ax.set_title(f"{sr.name}: planner call {cid} ({trig}, k = {int(pc['k'][row])}) "
-                 f"at t = {t_call:.0f} s")
+    ax.set_title(f"{sr.name}: planner call {cid} ({trig}, k = {int(pc['k'][row])}) at t = {t_call:.0f} s")
     ax.view_init(elev=22, azim=-60)
     return fig

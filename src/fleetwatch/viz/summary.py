@@ -63,14 +63,16 @@ def plot_summary(run: RunFolder, strategies: Sequence[str] | None = None) -> Fig
     x = np.arange(len(names))
     for ax, (key, label) in zip(axes.ravel(), TABLE_METRICS, strict=True):
         vals = np.array([_metric(run.strategy(n).metrics, key) for n in names])
-        bars = ax.bar(x, np.nan_to_num(vals), color=colors, edgecolor="black", linewidth=0.5,
-                      gid=f"bars-{key}")
+        bars = ax.bar(
+            x, np.nan_to_num(vals), color=colors, edgecolor="black", linewidth=0.5, gid=f"bars-{key}"
+        )
         fmt = [_label(v) for v in vals]
         ax.bar_label(bars, labels=fmt, fontsize=7, padding=2)
         ax.set_xticks(x, names, rotation=20, ha="right", fontsize=8)
         ax.set_ylabel(label, fontsize=9)
         ax.margins(y=0.18)
         ax.grid(True, axis="y", alpha=0.3)
-    fig.suptitle(f"Table I metrics — {run.params.fleet.n_drones} drones, "
-                 f"{run.params.demand.n_parcels} parcels")
+    fig.suptitle(
+        f"Table I metrics — {run.params.fleet.n_drones} drones, {run.params.demand.n_parcels} parcels"
+    )
     return fig
