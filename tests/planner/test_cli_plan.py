@@ -29,9 +29,7 @@ def test_example_then_solve_as_json(tmp_path: Path, capsys: pytest.CaptureFixtur
     assert [r[-1] for r in res["routes"]] == [d.destination for d in inst.drones]
 
 
-def test_milp_text_output_on_a_tiny_instance(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_milp_text_output_on_a_tiny_instance(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The text report names status, both objectives, bound, gap, times and routes."""
     path = tmp_path / "tiny.json"
     tiny_grid_instance(2).save(path)
@@ -62,9 +60,7 @@ def test_malformed_instance_is_one_line_exit_2(
     assert err.startswith("fleetwatch: error:") and "\n" not in err
 
 
-def test_missing_file_and_missing_argument(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
+def test_missing_file_and_missing_argument(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """No file, or neither INSTANCE nor --example: a one-line error with exit 2."""
     assert main(["plan", str(tmp_path / "absent.json")]) == 2
     assert "not found" in capsys.readouterr().err

@@ -1,0 +1,1 @@
+"""Tests of fleetwatch.viz: figures, animation, replay page (docs/figures.md)."""

@@ -102,3 +102,16 @@ def test_bad_suffix(fake_run: RunFolder, tmp_path: Path) -> None:
     """An output that is neither .mp4 nor .gif is a ConfigError naming both."""
     with pytest.raises(ConfigError, match=r"\.mp4 or \.gif"):
         animate_run(fake_run, tmp_path / "a.avi", progress=False)
+
+
+def test_mp4_without_ffmpeg_names_the_extra(
+    fake_run: RunFolder, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without imageio-ffmpeg, asking for MP4 says to install the 'viz' extra."""
+    import sys
+
+    from fleetwatch import MissingExtraError
+
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # makes the import fail
+    with pytest.raises(MissingExtraError, match=r"fleetwatch\[viz\]"):
+        animate_run(fake_run, tmp_path / "a.mp4", progress=False)

@@ -14,7 +14,9 @@ include the dispatcher's classification and re-validation; the first call on eac
 network (which builds the all-pairs shortest paths) is made before timing.
 
 Quality: each instance is also solved by the MILP (exact timing, no warm start, so
-the reference does not depend on the fast planner) with ``--milp-time-limit``; its
+the reference does not depend on the fast planner — or, for the K listed in
+``--milp-warm-start``, warm-started with the fast planner's routes, so that the MILP
+only has to improve on them) with ``--milp-time-limit``; its
 objective, bound and status are cached in ``--milp-cache`` (a JSON file keyed by
 network, K and instance index) so that re-runs only time the fast planner. Gaps are
 ``1 − fast / MILP`` (negative where the fast planner beat a MILP that hit its limit),
@@ -83,6 +85,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data-dir", type=Path, default=Path("../shared/data/barcelona"))
     ap.add_argument("--milp-cache", type=Path, default=None, help="JSON cache of MILP references")
     ap.add_argument("--milp-time-limit", type=float, default=30.0)
+    ap.add_argument(
+        "--milp-warm-start",
+        nargs="*",
+        type=int,
+        default=[],
+        help="K values whose MILP reference is warm-started with the fast planner",
+    )
     ap.add_argument("--no-milp", action="store_true", help="time the fast planner only")
     ap.add_argument("--repeat", type=int, default=3, help="timed calls per instance (min kept)")
     args = ap.parse_args(argv)
@@ -123,7 +132,9 @@ def main(argv: list[str] | None = None) -> int:
                 sp_ratio.append(evaluate_routes(inst, shortest_routes(inst)) / res.objective)
                 if args.no_milp:
                     continue
-                key = f"{which}/{k}/{i}"
+                warm = k in args.milp_warm_start
+                mode = "warm" if warm else "cold"
+                key = f"{which}/{k}/{i}/{mode}/{args.milp_time_limit:g}"
                 ref = cache.get(key)
                 if ref is None:
                     m = plan(
@@ -132,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
                             planner="milp",
                             timing="exact",
                             time_limit_s=args.milp_time_limit,
-                            warm_start=False,
+                            warm_start=warm,
                         ),
                     )
                     ref = {"obj": m.objective, "bound": m.best_bound, "status": m.status}

@@ -74,6 +74,9 @@ class FastSettings:
     rho_factors
         One beam pass per factor; the opportunity cost of time is the factor times
         the value density (value per second) of the drone's best route so far.
+    replan_rho_factors
+        Factors for re-plans of a drone that already has a planned route (empty:
+        ``rho_factors``).
     max_rounds
         Coordinate-ascent rounds over the drones after the first sequential pass.
     n_orders
@@ -92,6 +95,7 @@ class FastSettings:
     width: int = 256
     cap: int = 6
     rho_factors: tuple[float, ...] = (1.0, 3.0)
+    replan_rho_factors: tuple[float, ...] = (1.0,)
     max_rounds: int = 3
     n_orders: int = 1
     pool: int = 8
@@ -239,14 +243,16 @@ def _beam(
     n1 = dr.head.shape[0]
     V = rhos.shape[0]
     target = dr.d
-    vis0 = np.zeros(n1, dtype=bool)
-    vis0[n1 - 1] = True  # sentinel: padded arcs are never feasible
-    vis0[dr.o] = True
+    # free[state, node]: the node is not on the state's path yet (kept as "free" rather
+    # than "visited" to save a negation per layer).
+    free0 = np.ones(n1, dtype=bool)
+    free0[n1 - 1] = False  # sentinel: padded arcs are never feasible
+    free0[dr.o] = False
     node = np.full(V, dr.o, dtype=np.int64)
     var = np.arange(V, dtype=np.int64)
     t = np.zeros(V)
     R = np.zeros(V)
-    vis = np.repeat(vis0[None, :], V, axis=0)
+    free = np.repeat(free0[None, :], V, axis=0)
     layers: list[tuple[IntArray, IntArray]] = [(np.full(V, -1, dtype=np.int64), node)]
     done_R: list[FloatArray] = []
     done_layer: list[IntArray] = []
@@ -256,7 +262,7 @@ def _beam(
     head, tab, to_d = dr.head, val.tab, dr.to_d
     deg = head.shape[1]
     ar = np.arange(max(width, 1) * deg * V + V + 1)
-    rowoff = ar * n1  # flat offset of each state's row of `vis`
+    rowoff = ar * n1  # flat offset of each state's row of `free`
     while node.shape[0]:
         # np.take is markedly faster than fancy indexing on these small arrays.
         H = head.take(node, axis=0)
@@ -264,7 +270,7 @@ def _beam(
         T = F[..., 0] + t[:, None]
         # Extensions that keep the budget reachable and the path simple.
         ok = T + to_d.take(H) <= lim
-        ok &= ~vis.reshape(-1).take(rowoff[: node.shape[0], None] + H)
+        ok &= free.reshape(-1).take(rowoff[: node.shape[0], None] + H)
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
@@ -289,8 +295,8 @@ def _beam(
             sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
             pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
             tn, rn = tn.take(sel), rn.take(sel)
-        vis = vis.take(pi, axis=0)
-        vis.reshape(-1)[rowoff[: pi.shape[0]] + hn] = True
+        free = free.take(pi, axis=0)
+        free.reshape(-1)[rowoff[: pi.shape[0]] + hn] = False
         node, t, R, var = hn, tn, rn, vn
         layers.append((pi, hn))
     if not done_R:
@@ -346,7 +352,7 @@ def _cand(dr: _Drone, loc: IntArray) -> _Cand:
 
 
 def _plan_drone(
-    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings
+    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings, factors: tuple[float, ...]
 ) -> tuple[IntArray, list[IntArray]]:
     """Best local route found for one drone given the others' scans (marginal value).
 
@@ -357,7 +363,7 @@ def _plan_drone(
     best_v = _route_value(dr, val, current)
     # Opportunity cost of flight time: factors × the value density of the best
     # route so far (the current one: a re-plan starts from a good estimate).
-    rhos = np.asarray(cfg.rho_factors) * (max(best_v, 0.0) / max(dr.budget, 1e-9))
+    rhos = np.asarray(factors) * (max(best_v, 0.0) / max(dr.budget, 1e-9))
     res = _beam(dr, val, rhos, cfg.width, cfg.cap, cfg.pool)
     extras = [r for _, r in res]
     if res and res[0][0] > best_v + 1e-9:
@@ -396,9 +402,9 @@ class _Search:
             _cand(p, p.g2l[sp.path(d.origin, d.destination)])
             for p, d in zip(self.preps, inst.drones, strict=True)
         ]
-        # memo: (drone, the others' routes) -> route planned against them. The search
-        # is deterministic, so a repeated context is looked up, not re-planned.
+        # memo: (drone, the others' scans it can see) -> route planned against them.
         self.memo: dict[tuple[int, bytes], _Cand] = {}
+        self.kseg = [np.unique(p.seg) for p in self.preps]
         # pools: every distinct route the beams produced per drone (for pair moves).
         self.pools: list[dict[bytes, _Cand]] = [{} for _ in range(self.K)]
         self.rate = inst.info.beta * inst.info.length_m
@@ -409,17 +415,25 @@ class _Search:
 
     def replan(self, k: int, cands: list[_Cand | None]) -> _Cand:
         """Drone ``k``'s best route against the others' routes in ``cands``."""
-        key = (
-            k,
-            b"|".join(b"-" if c is None else c.route.tobytes() for j, c in enumerate(cands) if j != k),
-        )
+        t_other = _scan_times(self.inst, cands, k)
+        # The search sees the others only through their scan times on this drone's
+        # kept segments: equal there, equal result (it is deterministic).
+        key = (k, t_other[self.kseg[k]].tobytes())
         hit = self.memo.get(key)
         if hit is not None:
             return hit
         dr = self.preps[k]
-        val = _values(self.inst, dr, _scan_times(self.inst, cands, k))
-        cur = cands[k] or self.shortest[k]
-        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg)
+        val = _values(self.inst, dr, t_other)
+        cur = cands[k]
+        # A first plan starts from the shortest path, whose value density is a poor
+        # guess of the opportunity cost: it gets all factors; a re-plan starts from a
+        # planned route and gets `replan_rho_factors`.
+        factors = self.cfg.rho_factors
+        if cur is None:
+            cur = self.shortest[k]
+        elif self.cfg.replan_rho_factors:
+            factors = self.cfg.replan_rho_factors
+        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors)
         self.beams += 1
         best = _cand(dr, loc)
         self.memo[key] = best

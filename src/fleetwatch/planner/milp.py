@@ -245,8 +245,10 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions, *, time_flow: bool |
     cands.append((evaluate_routes(inst, base_m), 0, base_m, "shortest"))
     best = max(cands, key=lambda c: (c[0], c[1]))
     extra["chosen"] = best[3]
-    if best[3] == "shortest" and routes_m is None:
-        return finish(base_m, RouteStatus.FALLBACK, _reason(status_h, routes_m, why, info))
+    if routes_m is None:
+        extra["milp_problem"] = _reason(status_h, routes_m, why, info)
+        if best[3] == "shortest":
+            return finish(base_m, RouteStatus.FALLBACK, extra["milp_problem"])
     if proven and routes_m is not None:
         # Proven within the gap; a warm start can only beat the MILP's routes by less
         # than the gap (exact timing) or through the paper timing's overstatement.

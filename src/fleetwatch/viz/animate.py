@@ -109,7 +109,7 @@ class FleetAnimation:
         # No ticks (they cost more to draw than the fleet); a scale bar instead.
         ax.set_axis_off()
         bar_m = float(10 ** np.floor(np.log10(max(span.max(), 10.0) / 4)))
-        from mpl_toolkits.axes_grid1.anchored_artists import (  # type: ignore[import-untyped]
+        from mpl_toolkits.axes_grid1.anchored_artists import (
             AnchoredSizeBar,
         )
 
@@ -197,7 +197,7 @@ def _writer(out: Path, fps: int) -> tuple[Any, dict[str, Any]]:
         return animation.PillowWriter(fps=fps), {}
     if suffix == ".mp4":
         try:
-            import imageio_ffmpeg  # type: ignore[import-untyped]
+            import imageio_ffmpeg
         except ImportError:
             raise MissingExtraError("MP4 output", "viz") from None
         # yuv420p: the pixel format every player decodes.

@@ -4,8 +4,8 @@ The page has no external resource (no CDN, no server, no font download): the scr
 and the style are inline and the run is embedded as compact JSON — node coordinates in
 decimetres from the network's corner, times in deciseconds, battery in tenths of a
 percent, information gain in hundredths of a unit, trajectories stored per drone with
-start times as gaps after the previous arc's end. A 30-drone, 150-parcel run with four
-strategies stays around a megabyte (``bench/results/viz.md``).
+start times as gaps after the previous arc's end. The paper's 30-drone, 150-parcel run
+with four strategies makes a 0.68 MB page (``bench/results/viz.md``).
 
 The page draws on a ``<canvas>``: roads (optionally coloured by age of information),
 communication disks, merging clusters ringed and linked for 20 s, drones coloured by
@@ -363,7 +363,12 @@ _TEMPLATE = r"""<!DOCTYPE html>
     stratSel.appendChild(o);
   }
   document.getElementById("legend").innerHTML = ["pickup", "deliver", "charge", "charging", "idle"]
-    .map(k => '<span style="background:' + C.legs[k] + '"></span>' + k).join("");
+    .map(k => '<span style="background:' + C.legs[k] + '"></span>' + k).join("") +
+    '<br><b style="color:' + C.origin + '">&#9650;</b> parcel origin ' +
+    '<b style="color:' + C.destination + '">&#9632;</b> destination ' +
+    '<b style="color:' + C.fresh + '">&#9473;&#9473;</b> flown segment (fades over ' +
+    Math.round(D.fade / 60) + ' min) ' +
+    '<b style="color:' + C.highlight + '">&#9675;</b> merging cluster (20 s)';
 
   function sx(x) { return view.ox + x * view.s; }
   function sy(y) { return view.oy - y * view.s; }

@@ -429,14 +429,8 @@ class RunFolder:
         p = Path(spec).expanduser()
         if not p.is_absolute() and not p.exists() and (self.path / p).exists():
             spec = str(self.path / p)  # a path written relative to the run folder
-        try:
-            from fleetwatch.io import load_network
-        except ImportError:  # pragma: no cover - io.py ships with the package
-            if spec != "eixample":
-                raise RunFolderError(f"cannot load network {spec!r} without fleetwatch.io") from None
-            from fleetwatch.eixample import eixample_network
+        from fleetwatch.io import load_network
 
-            return eixample_network()
         return load_network(spec)
 
     @cached_property

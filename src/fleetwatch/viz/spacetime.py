@@ -7,7 +7,7 @@ from matplotlib.artist import Artist
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
-from mpl_toolkits.mplot3d.art3d import Line3DCollection  # type: ignore[import-untyped]
+from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
 from fleetwatch.viz._draw import new_figure, origin
 from fleetwatch.viz.palette import HIGHLIGHT, NETWORK, OKABE_ITO
