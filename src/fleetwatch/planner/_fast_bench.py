@@ -92,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
         default=[],
         help="K values whose MILP reference is warm-started with the fast planner",
     )
+    ap.add_argument("--milp-n", type=int, default=None, help="MILP references for the first N instances only")
     ap.add_argument("--no-milp", action="store_true", help="time the fast planner only")
     ap.add_argument("--repeat", type=int, default=3, help="timed calls per instance (min kept)")
     args = ap.parse_args(argv)
@@ -130,7 +131,7 @@ def main(argv: list[str] | None = None) -> int:
                 walls.append(best_wall * 1e3)
                 cpus.append(best_cpu * 1e3)
                 sp_ratio.append(evaluate_routes(inst, shortest_routes(inst)) / res.objective)
-                if args.no_milp:
+                if args.no_milp or (args.milp_n is not None and i >= args.milp_n):
                     continue
                 warm = k in args.milp_warm_start
                 mode = "warm" if warm else "cold"
