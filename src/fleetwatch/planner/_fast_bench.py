@@ -27,11 +27,13 @@ reported over all instances and over those the MILP proved optimal, and
 from __future__ import annotations
 
 import argparse
+import ast
 import csv
 import json
 import os
 import platform
 import time
+from dataclasses import replace
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -41,6 +43,7 @@ import numpy as np
 from fleetwatch.eixample import eixample_network
 from fleetwatch.network import RoadNetwork
 from fleetwatch.planner import PlannerOptions, evaluate_routes, plan, shortest_routes
+from fleetwatch.planner import fast as _fast
 from fleetwatch.planner.examples import random_cluster_instance
 from fleetwatch.planner.instance import PlanningInstance
 
@@ -95,8 +98,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--milp-n", type=int, default=None, help="MILP references for the first N instances only")
     ap.add_argument("--no-milp", action="store_true", help="time the fast planner only")
     ap.add_argument("--repeat", type=int, default=3, help="timed calls per instance (min kept)")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override a FastSettings field for this run (e.g. kicks=1)",
+    )
     args = ap.parse_args(argv)
 
+    overrides = {}
+    for item in args.set:
+        name, _, value = item.partition("=")
+        overrides[name] = ast.literal_eval(value)
+    if overrides:
+        # plan() calls solve_fast without settings, which then reads this default.
+        _fast.DEFAULT_SETTINGS = replace(_fast.DEFAULT_SETTINGS, **overrides)
     cache: dict[str, Any] = {}
     if args.milp_cache is not None and args.milp_cache.is_file():
         cache = json.loads(args.milp_cache.read_text(encoding="utf-8"))
@@ -105,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
         f"machine: {platform.machine()}, {os.cpu_count()} cores, python {platform.python_version()}"
         f", load average at start {os.getloadavg()[0]:.2f}"
     )
+    if overrides:
+        print(f"settings: {_fast.DEFAULT_SETTINGS}")
     print()
     print(
         "| network | K | n | wall median / p90 / max (ms) | CPU median (ms) | MILP proven "

@@ -84,8 +84,9 @@ class FastSettings:
         the best result is kept.
     n_orders_k3
         The same for clusters of exactly three drones, where a second (reversed) order
-        closes most of the gaps that coordination leaves (measured: p90 gap to the
-        MILP 2.3 % → 0.25 % on eight grid instances, at 2.4× the time).
+        closes most of the gaps coordination leaves (measured on 16 three-drone
+        instances: p90 gap to the MILP about 2 % → 0.2 %, at about twice the time;
+        off by default to stay within the 50 ms goal).
     pool
         Routes each beam pass adds to its drone's candidate pool (best first).
     pair_pool
@@ -94,6 +95,11 @@ class FastSettings:
         Candidates per drone tried in a three-drone move (K = 3 only; 0 = none).
     max_pair_rounds
         Group-move rounds (each followed by coordinate ascent) per order.
+    kicks
+        Kicks after the orders: the drone with the largest regret gets its favourite
+        route as if alone and the others are re-fitted around it; repeated while it
+        gains (measured on 16 three-drone instances: p90 gap about 2 % → 1.5 %, at
+        about 1.3× the time; off by default).
     """
 
     width: int = 256
@@ -102,11 +108,12 @@ class FastSettings:
     replan_rho_factors: tuple[float, ...] = (1.0,)
     max_rounds: int = 3
     n_orders: int = 1
-    n_orders_k3: int = 2
+    n_orders_k3: int = 1
     pool: int = 8
     pair_pool: int = 12
-    triple_pool: int = 8
+    triple_pool: int = 6
     max_pair_rounds: int = 2
+    kicks: int = 0
 
 
 DEFAULT_SETTINGS = FastSettings()
@@ -265,21 +272,23 @@ def _beam(
     deg = head.shape[1]
     ar = np.arange(max(width, 1) * deg * V + V + 1)
     rowoff = ar * n1  # flat offset of each state's row of `free`
+    reach = dr.tau + to_d[head]  # arc time + time to D from its head (inf if padded)
+    tabflat = tab.reshape(-1, 6)
     while node.shape[0]:
-        # np.take is markedly faster than fancy indexing on these small arrays.
+        # np.take is markedly faster than fancy indexing on these small arrays; the
+        # value columns are gathered only for the feasible extensions.
         H = head.take(node, axis=0)
-        F = tab.take(node, axis=0)
-        T = F[..., 0] + t[:, None]
-        # Extensions that keep the budget reachable and the path simple.
-        ok = T + to_d.take(H) <= lim
+        # Extensions that keep D reachable within the budget and the path simple.
+        ok = reach.take(node, axis=0) + t[:, None] <= lim
         ok &= free.reshape(-1).take(rowoff[: node.shape[0], None] + H)
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
         pi = idx // deg
+        Fs = tabflat.take(node.take(pi) * deg + (idx - pi * deg), axis=0)
         hn = H.take(idx)
-        tn = T.take(idx)
-        rn = R.take(pi) + _gain(F.reshape(-1, 6).take(idx, axis=0), tn + t0)
+        tn = t.take(pi) + Fs[:, 0]
+        rn = R.take(pi) + _gain(Fs, tn + t0)
         fin = hn == target
         if fin.any():
             done_R.append(rn[fin])
@@ -470,23 +479,50 @@ class _Search:
                 break
         return cands, total
 
-    def _marginal(self, c: _Cand, t_other: FloatArray) -> float:
-        """Reward change of adding ``c``'s scans to others scanning at ``t_other``."""
-        if c.segs.size == 0:
-            return 0.0
-        s = c.segs
+    def kick(self, cands: list[_Cand], cfg: FastSettings) -> tuple[list[_Cand], float]:
+        """Give the most constrained drone its favourite route, re-fit the others.
+
+        The drone with the largest regret (value of its best route as if alone minus
+        its marginal value now) gets its alone-optimal route; the others are then
+        re-planned around it (coordinate ascent, then group moves).
+        """
+        none = np.full(self.inst.network.n_segments, np.inf)
+        regret = []
+        for k in range(self.K):
+            alone = float(self._marginals(list(self.pools[k].values()), none).max())
+            t_o = _scan_times(self.inst, list(cands), k)
+            regret.append(alone - float(self._marginals([cands[k]], t_o)[0]))
+        k = int(np.argmax(regret))
+        trial = list(cands)
+        trial[k] = self.replan(k, [None] * self.K)
+        order = [j for j in range(self.K) if j != k] + [k]
+        trial, total = self.ascent(trial, order)
+        for _ in range(cfg.max_pair_rounds):
+            trial, total, improved = self.group_move(trial, total, 2, cfg.pair_pool)
+            if not improved:
+                break
+            trial, total = self.ascent(trial, order)
+        return trial, total
+
+    def _marginals(self, cs: list[_Cand], t_other: FloatArray) -> FloatArray:
+        """Reward change of adding each candidate's scans to others at ``t_other``."""
+        if not cs:
+            return np.zeros(0)
+        s = np.concatenate([c.segs for c in cs])
+        t = np.concatenate([c.t_abs for c in cs])
+        owner = np.repeat(np.arange(len(cs)), [c.segs.shape[0] for c in cs])
         b = self.inst.last_visit[s]
         rmax = self.inst.info.r_max[s]
+        rate = self.rate[s]
         to = t_other[s]
-        tt = np.minimum(c.t_abs, to)
-        fin = np.isfinite(to)
-        base = np.where(fin, np.minimum(self.rate[s] * np.maximum(to - b, 0.0), rmax), 0.0)
-        return float((np.minimum(self.rate[s] * np.maximum(tt - b, 0.0), rmax) - base).sum())
+        base = np.where(np.isfinite(to), np.minimum(rate * np.maximum(to - b, 0.0), rmax), 0.0)
+        gain = np.minimum(rate * np.maximum(np.minimum(t, to) - b, 0.0), rmax) - base
+        return np.bincount(owner, weights=gain, minlength=len(cs)).astype(np.float64)
 
     def _ranked(self, k: int, t_other: FloatArray, current: _Cand, n: int) -> list[_Cand]:
         """Drone ``k``'s pool, best first by marginal value against ``t_other``."""
         pool = list(self.pools[k].values())
-        vals = np.array([self._marginal(c, t_other) for c in pool])
+        vals = self._marginals(pool, t_other)
         out = [pool[i] for i in np.argsort(-vals, kind="stable")[:n]]
         if not any(np.array_equal(c.route, current.route) for c in out):
             out.append(current)
@@ -602,6 +638,12 @@ def solve_fast(
             cands, total = search.ascent(cands, order)
         if total > best_total + 1e-9 * max(1.0, abs(best_total)):
             best, best_total = cands, total
+    for _ in range(cfg.kicks if K > 1 else 0):
+        cands, total = search.kick(best, cfg)
+        if total > best_total + 1e-9 * max(1.0, abs(best_total)):
+            best, best_total = cands, total
+        else:
+            break
     routes = [c.route for c in best]
     objective = evaluate_routes(sub, routes) if K else 0.0
     shortest = [c.route for c in search.shortest]
