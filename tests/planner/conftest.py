@@ -14,15 +14,6 @@ from fleetwatch.planner.instance import PlanningInstance
 DATA_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "barcelona"
 
 
-@pytest.fixture(autouse=True)
-def _builtin_enumerate(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Importing ``fleetwatch.planner.enumerate`` binds the submodule as the package
-    attribute ``enumerate``, which shadows the builtin that ``plan()`` calls; undo it
-    for each test (reported to the lead: rename the module or import it privately)."""
-    import fleetwatch.planner as pkg
-
-    if not callable(vars(pkg).get("enumerate", len)):
-        monkeypatch.delattr(pkg, "enumerate", raising=False)
 
 
 @pytest.fixture

@@ -20,7 +20,7 @@ from fleetwatch.planner import (
     shortest_routes,
     validate_routes,
 )
-from fleetwatch.planner.enumerate import enumerate_optimum
+from fleetwatch.planner.bruteforce import enumerate_optimum
 from fleetwatch.planner.examples import random_cluster_instance, tiny_grid_instance
 from fleetwatch.planner.fast import FastSettings, solve_fast
 from fleetwatch.planner.instance import DroneTask
@@ -29,14 +29,6 @@ DATA_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "bar
 FAST = PlannerOptions(planner="fast")
 
 
-@pytest.fixture(autouse=True)
-def _builtin_enumerate(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Importing ``fleetwatch.planner.enumerate`` binds the submodule as the package
-    attribute ``enumerate``, which shadows the builtin that ``plan()`` calls (reported
-    to the lead); hide the attribute while these tests run."""
-    import fleetwatch.planner as pkg
-
-    monkeypatch.delattr(pkg, "enumerate", raising=False)
 
 
 def _loop_instance(offsets: tuple[float, ...]) -> PlanningInstance:
@@ -82,6 +74,9 @@ def test_two_drones_give_the_detour_to_the_later_one() -> None:
     assert res.routes[1].tolist() == [0, 3, 4, 2]
     assert res.objective == pytest.approx(413.0, abs=1e-9)
     assert res.objective == pytest.approx(enumerate_optimum(inst)[0], abs=1e-9)
+    # Without the group moves, coordinate ascent stalls at 411 (what they are for).
+    no_groups = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0))
+    assert no_groups.objective == pytest.approx(411.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("seed", range(6))

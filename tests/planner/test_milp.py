@@ -13,7 +13,7 @@ from fleetwatch.network import RoadNetwork
 from fleetwatch.planner import PlannerOptions, RouteStatus, plan, shortest_routes
 from fleetwatch.planner import milp as milp_mod
 from fleetwatch.planner._milp_model import build_model, prune
-from fleetwatch.planner.enumerate import enumerate_optimum
+from fleetwatch.planner.bruteforce import enumerate_optimum
 from fleetwatch.planner.examples import random_cluster_instance, tiny_grid_instance
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
 from fleetwatch.planner.milp import extract_routes, solve_milp

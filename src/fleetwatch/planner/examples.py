@@ -5,7 +5,7 @@
   ``cluster_radius_m`` of each other, trips of 1–3 km, budget ``(1+α)`` × the
   shortest time, and a belief with realistic ages (see below).
 - :func:`tiny_grid_instance`: a hand-checkable instance on a grid of at most 12 nodes,
-  small enough for :func:`fleetwatch.planner.enumerate.enumerate_optimum`.
+  small enough for :func:`fleetwatch.planner.bruteforce.enumerate_optimum`.
 
 Every random draw comes from the :class:`numpy.random.Generator` passed in.
 

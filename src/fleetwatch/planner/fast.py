@@ -49,7 +49,6 @@ import numpy.typing as npt
 from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
-from fleetwatch.shortest_paths import ShortestPaths
 
 __all__ = ["FastSettings", "solve_fast"]
 
@@ -68,15 +67,16 @@ class FastSettings:
     Attributes
     ----------
     width
-        Beam width: partial paths kept per layer.
+        Beam width: partial paths kept per layer and beam.
     cap
-        Partial paths kept per end node and layer.
+        Partial paths kept per end node, layer and beam (when ``width`` binds).
     rho_factors
-        One beam pass per factor; the opportunity cost of time is the factor times
-        the value density (value per second) of the drone's best route so far.
+        One beam per factor (run batched) for a drone's first plan; the opportunity
+        cost of flight time is the factor times the value density (value per second
+        of budget) of the drone's current route.
     replan_rho_factors
-        Factors for re-plans of a drone that already has a planned route (empty:
-        ``rho_factors``).
+        The factors for re-plans of a drone that already has a planned route
+        (empty: ``rho_factors``).
     max_rounds
         Coordinate-ascent rounds over the drones after the first sequential pass.
     n_orders
@@ -84,9 +84,10 @@ class FastSettings:
         the best result is kept.
     n_orders_k3
         The same for clusters of exactly three drones, where a second (reversed) order
-        closes most of the gaps coordination leaves (measured on 16 three-drone
-        instances: p90 gap to the MILP about 2 % → 0.2 %, at about twice the time;
-        off by default to stay within the 50 ms goal).
+        closes most of the gaps coordination leaves (measured, 8 + 8 three-drone
+        instances: p90 gap to the MILP 2.3 % → 0.25 % on the grid, 1.5 % → 0 % on the
+        real Eixample, at about twice the time; off by default to stay within the
+        50 ms goal).
     pool
         Routes each beam pass adds to its drone's candidate pool (best first).
     pair_pool
@@ -98,8 +99,8 @@ class FastSettings:
     kicks
         Kicks after the orders: the drone with the largest regret gets its favourite
         route as if alone and the others are re-fitted around it; repeated while it
-        gains (measured on 16 three-drone instances: p90 gap about 2 % → 1.5 %, at
-        about 1.3× the time; off by default).
+        gains (measured, same instances: grid p90 2.3 % → 0.6 %, real unchanged, at
+        1.2–1.7× the time; off by default).
     """
 
     width: int = 256
@@ -133,8 +134,6 @@ class _Drone:
     tau: FloatArray  # (n_loc + 1, deg) arc time
     seg: IntArray  # (n_loc + 1, deg) global segment (0 where padded, masked)
     g2l: IntArray  # (n_nodes,) global -> local (-1 if pruned)
-    sp: ShortestPaths  # of the whole network (for re-routing targets)
-    speed: float
 
 
 @dataclass
@@ -204,8 +203,6 @@ def _prepare(inst: PlanningInstance, k: int) -> _Drone:
         tau=tau_tab,
         seg=seg_tab,
         g2l=g2l,
-        sp=sp,
-        speed=v,
     )
 
 
@@ -302,8 +299,13 @@ def _beam(
         if pi.shape[0] > width and (V == 1 or np.bincount(vn, minlength=V).max() > width):
             score = rn - rhos.take(vn) * tn
             # At most `cap` partial paths per (beam, end node), then `width` per beam.
-            sel = _top_per_group(vn * n1 + hn, score, cap, ar)
-            sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
+            if V == 1:
+                sel = _top_per_group(hn, score, cap, ar)
+                if sel.shape[0] > width:
+                    sel = sel[np.argpartition(-score.take(sel), width - 1)[:width]]
+            else:
+                sel = _top_per_group(vn * n1 + hn, score, cap, ar)
+                sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
             pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
             tn, rn = tn.take(sel), rn.take(sel)
         free = free.take(pi, axis=0)

@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python -m fleetwatch.planner._fast_bench --network grid real --k 1 2 3 --n 20 \\
+    python bench/fast_planner.py --network grid real --k 1 2 3 --n 20 \\
         --milp-cache bench/results/fast-planner-milp-cache.json
 
 Instances: :func:`fleetwatch.planner.examples.random_cluster_instance` (trips of
