@@ -171,6 +171,7 @@ def _solve(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
         from fleetwatch.planner.milp import solve_milp
 
         return solve_milp(sub, opts)
-    from fleetwatch.planner.fast import solve_fast
+    from fleetwatch.planner.fast import FastSettings, solve_fast
 
-    return solve_fast(sub, opts)
+    settings = FastSettings(kicks=1, n_orders_k3=2) if opts.fast_effort == "thorough" else None
+    return solve_fast(sub, opts, settings)

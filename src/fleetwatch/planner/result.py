@@ -15,6 +15,7 @@ __all__ = ["PLANNERS", "PlanResult", "PlannerOptions", "RouteStatus"]
 PLANNERS = ("milp", "fast", "shortest")
 TIMINGS = ("paper", "exact")
 FALLBACKS = ("paper", "incumbent")
+FAST_EFFORTS = ("default", "thorough")
 
 
 class RouteStatus:
@@ -57,6 +58,11 @@ class PlannerOptions:
         Give the MILP a starting solution (the fast planner's).
     seed
         Seed of any randomised choice in a planner.
+    fast_effort
+        Fast planner effort: ``default`` (the benchmarked ≤ 50 ms setting) or
+        ``thorough`` (for K = 3 also a reversed drone order and a kick; about twice the
+        time, p90 gap to the MILP 2.3 % → 0.25 % on the 805-node grid; see
+        ``docs/fast-planner.md``).
     """
 
     planner: str = "fast"
@@ -68,8 +74,11 @@ class PlannerOptions:
     fallback: str = "incumbent"
     warm_start: bool = True
     seed: int = 0
+    fast_effort: str = "default"
 
     def __post_init__(self) -> None:
+        if self.fast_effort not in FAST_EFFORTS:
+            raise ConfigError(f"unknown fast_effort {self.fast_effort!r}; use default or thorough")
         if self.planner not in PLANNERS:
             raise ConfigError(f"unknown planner {self.planner!r}; use one of {', '.join(PLANNERS)}")
         if self.timing not in TIMINGS:
