@@ -40,7 +40,7 @@ from fleetwatch.planner.instance import PlanningInstance
 
 REPO = Path(__file__).resolve().parents[1]
 DATA = REPO / ".." / "shared" / "data" / "barcelona"
-PLANNERS = ("milp-exact", "milp-paper", "milp-exact-notf", "fast", "shortest")
+PLANNERS = ("milp-exact", "milp-paper", "milp-exact-tf", "fast", "shortest")
 
 
 def _networks(names: list[str]) -> list[tuple[str, Any]]:
@@ -77,8 +77,8 @@ def _options(name: str, args: argparse.Namespace) -> tuple[PlannerOptions, dict[
         return replace(base, timing="exact"), {}
     if name == "milp-paper":
         return replace(base, timing="paper"), {}
-    if name == "milp-exact-notf":
-        return replace(base, timing="exact"), {"time_flow": False}
+    if name == "milp-exact-tf":
+        return replace(base, timing="exact"), {"time_flow": True}
     if name == "fast":
         return replace(base, planner="fast"), {}
     if name == "shortest":
@@ -291,7 +291,7 @@ def main(argv: list[str] | None = None) -> int:
         "",
         *_summarise(rows, args.planners),
         "",
-        "`milp-exact-notf` is the exact MILP without the arc-time flow extension (ablation).",
+        "`milp-exact-tf` is the exact MILP with the arc-time flow extension (ablation; off by default).",
         "Gap: to the smallest bound any MILP run proved for the instance. "
         "Objective: re-evaluated by the validator, relative to the best MILP run.",
         "",

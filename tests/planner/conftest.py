@@ -14,8 +14,6 @@ from fleetwatch.planner.instance import PlanningInstance
 DATA_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "barcelona"
 
 
-
-
 @pytest.fixture
 def tiny1() -> PlanningInstance:
     """One drone, 3 × 4 grid (12 nodes, 17 segments), along the middle row, α = 0.7."""

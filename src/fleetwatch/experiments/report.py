@@ -318,9 +318,14 @@ def _plot_vs_param(
         if others
         else sel.groupby("strategy", sort=False)
     )
+    # Colour by strategy (the project palette); line style and marker by the values of
+    # the other swept parameters.
+    styles = [("-", "o"), ("--", "s"), (":", "^"), ("-.", "D")]
+    combos: dict[tuple[Any, ...], int] = {}
     for gkey, g in groups:
         gvals = gkey if isinstance(gkey, tuple) else (gkey,)
         strategy = str(gvals[-1])
+        ls, mk = styles[combos.setdefault(tuple(gvals[:-1]), len(combos)) % len(styles)]
         label = _NAMES.get(strategy, strategy)
         if others:
             label += " (" + ", ".join(f"{k}={v}" for k, v in zip(others, gvals[:-1], strict=True)) + ")"
@@ -330,10 +335,11 @@ def _plot_vs_param(
             g["_x"].to_numpy(dtype=float),
             g["mean"].to_numpy(dtype=float),
             yerr=np.where(np.isnan(yerr), 0.0, yerr),
-            marker="o",
+            marker=mk,
+            linestyle=ls,
             capsize=3,
             label=label,
-            color=_color(strategy) if not others else None,
+            color=_color(strategy),
         )
     if not numeric or len(xs_all) <= 12:  # tick exactly the swept values
         ax.set_xticks([pos[x] for x in xs_all], [str(x) for x in xs_all])

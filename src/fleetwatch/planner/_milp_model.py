@@ -132,7 +132,7 @@ def prune(inst: PlanningInstance, k: int) -> tuple[IntArray, IntArray, FloatArra
     return arcs, nodes, d_o, d_d
 
 
-def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = True) -> MilpModel:
+def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False) -> MilpModel:
     """Assemble the MILP of ``inst`` (every drone must have a non-empty ellipse).
 
     Parameters
@@ -146,7 +146,8 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = True) 
     time_flow
         Add the arc-time flow extension (``z[a,k]`` = arrival time at ``a``'s head if
         ``a`` is flown, else 0) and the reward rows written with it; see
-        ``docs/planner.md``. Off only to measure its effect.
+        ``docs/planner.md``. Off by default: its tighter LP did not pay for its
+        slower LPs in the benchmark (``bench/results/planner.md``).
 
     Returns
     -------

@@ -143,9 +143,7 @@ def _belief(
     trip_m: tuple[float, float],
 ) -> FloatArray:
     if kind == "realistic":
-        return realistic_belief(
-            network, rng, t_now_s, near=near, speed_mps=speed_mps, trip_m=trip_m
-        )
+        return realistic_belief(network, rng, t_now_s, near=near, speed_mps=speed_mps, trip_m=trip_m)
     if kind == "uniform":
         return rng.uniform(0.0, t_now_s, size=network.n_segments)
     if kind == "zeros":
@@ -234,9 +232,7 @@ def random_cluster_instance(
         tau = float(network.arc_length_m[int(rng.choice(arcs_in))]) / speed_mps
         offset = float(rng.uniform(0.0, tau))
         budget = (1.0 + alpha) * sp.dist_m(o, d) / speed_mps
-        drones.append(
-            DroneTask(drone_id=j, origin=o, destination=d, offset_s=offset, budget_s=budget)
-        )
+        drones.append(DroneTask(drone_id=j, origin=o, destination=d, offset_s=offset, budget_s=budget))
     last = _belief(belief, network, rng, t_now, origins[0], speed_mps, trip_m)
     model = info or InformationModel.from_network(network, beta_street_class(network))
     return PlanningInstance(

@@ -43,7 +43,7 @@ IntArray = npt.NDArray[np.int64]
 # HiGHS presolve rule that, with a MIP start, once made 1.16.0 report an objective its
 # solution did not reach (docs/planner.md, "pitfalls").
 _PRESOLVE_RULE_OFF_WITH_START = 32768
-TIME_FLOW_DEFAULT = True
+TIME_FLOW_DEFAULT = False
 """Whether :func:`solve_milp` adds the arc-time flow extension (docs/planner.md)."""
 # Planned and re-evaluated rewards may differ by solver tolerances only.
 _MISMATCH_REL = 1e-5
