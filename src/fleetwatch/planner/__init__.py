@@ -7,9 +7,9 @@
 Before any solve, drones that need none are routed on their shortest path and taken
 out of the joint problem, each with a label in ``drone_status``:
 
-- ``trivial``: already at the destination, or the budget leaves no room for a detour
-  (no node off the shortest path lies inside the drone's ellipse
-  ``d(O', v) + d(v, D) ≤ budget · speed``, so the shortest path is the only choice);
+- ``trivial``: already at the destination, or the budget leaves no choice (no arc off
+  the shortest path lies on a route within budget,
+  ``d(O', i) + ω_ij + d(j, D) ≤ budget · speed``);
 - ``over_budget``: even the shortest path exceeds the budget (flown anyway: a delivery
   is never dropped, and the simulator records the overrun);
 - ``unreachable``: the destination cannot be reached (the route stays ``[origin]``).
@@ -59,11 +59,12 @@ def shortest_routes(instance: PlanningInstance) -> list[IntArray]:
     return out
 
 
-def _classify(instance: PlanningInstance) -> list[str]:
+def _classify(instance: PlanningInstance, routes: list[IntArray]) -> list[str]:
     """Per-drone label before solving: '' (to plan) or a RouteStatus."""
-    sp = instance.network.shortest_paths
+    net = instance.network
+    sp = net.shortest_paths
     labels = []
-    for d in instance.drones:
+    for d, route in zip(instance.drones, routes, strict=True):
         dist = sp.dist_m(d.origin, d.destination)
         if d.origin == d.destination:
             labels.append(RouteStatus.TRIVIAL)
@@ -72,12 +73,15 @@ def _classify(instance: PlanningInstance) -> list[str]:
         elif dist / instance.speed_mps > d.budget_s + 1e-6:
             labels.append(RouteStatus.OVER_BUDGET)
         else:
-            # Slack exists only if some node off the shortest path fits in the ellipse.
+            # There is a choice only if some arc off the chosen shortest path lies on a
+            # route within budget: d(O', i) + ω_ij + d(j, D) ≤ budget · speed. (Another
+            # shortest path of equal length is a choice too: it may see other segments.)
             row_o = sp.row_m(d.origin)
             row_d = sp.row_m(d.destination)
-            inside = (row_o + row_d) / instance.speed_mps <= d.budget_s + 1e-9
-            on_path = np.isclose(row_o + row_d, dist, rtol=0, atol=1e-6)
-            labels.append("" if np.any(inside & ~on_path) else RouteStatus.TRIVIAL)
+            through = row_o[net.arc_tail] + net.arc_length_m + row_d[net.arc_head]
+            fits = through <= d.budget_s * instance.speed_mps + 1e-6
+            fits[net.arcs_between(route[:-1], route[1:])] = False
+            labels.append("" if np.any(fits) else RouteStatus.TRIVIAL)
     return labels
 
 
@@ -101,8 +105,8 @@ def plan(instance: PlanningInstance, options: PlannerOptions | None = None) -> P
     t0, c0 = time.perf_counter(), time.process_time()
     if not instance.drones:
         return PlanResult(routes=[], status=RouteStatus.EMPTY, planner=opts.planner)
-    labels = _classify(instance)
     base_routes = shortest_routes(instance)
+    labels = _classify(instance, base_routes)
     to_plan = [k for k, lab in enumerate(labels) if lab == ""]
 
     if opts.planner == "shortest" or not to_plan:
@@ -111,6 +115,13 @@ def plan(instance: PlanningInstance, options: PlannerOptions | None = None) -> P
     else:
         sub = _sub_instance(instance, to_plan, labels, base_routes)
         res = _solve(sub, opts)
+        fixed = [k for k, lab in enumerate(labels) if lab != ""]
+        if res.best_bound is not None and fixed:
+            # The sub-problem's bound plus the fixed drones' own reward bounds the full
+            # objective: a planned drone scanning a fixed drone's segment earlier earns
+            # at most what the fixed drone would (the sub-instance counts it as 0).
+            fixed_inst = replace(instance, drones=[instance.drones[k] for k in fixed])
+            res.best_bound += evaluate_routes(fixed_inst, [base_routes[k] for k in fixed])
         routes = list(base_routes)
         for j, k in enumerate(to_plan):
             routes[k] = np.asarray(res.routes[j], dtype=np.int64)
