@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+from tests.conftest import grid_network
 
 from fleetwatch.information import InformationModel
 from fleetwatch.planner import DroneTask, PlannerOptions, PlanningInstance, RouteStatus, plan
 from fleetwatch.planner.bruteforce import enumerate_optimum
-from tests.conftest import grid_network
 
 
 def _grid_instance(drones: list[DroneTask], last_visit: np.ndarray | None = None) -> PlanningInstance:
