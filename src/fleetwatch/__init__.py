@@ -28,8 +28,8 @@ from fleetwatch._errors import (
 )
 from fleetwatch.eixample import eixample_network as eixample_network
 from fleetwatch.information import InformationModel as InformationModel
-from fleetwatch.io import load_network as load_network
 from fleetwatch.information import beta_from_spec as beta_from_spec
+from fleetwatch.io import load_network as load_network
 from fleetwatch.network import NetworkSummary as NetworkSummary
 from fleetwatch.network import RoadNetwork as RoadNetwork
 from fleetwatch.params import Parameters as Parameters
