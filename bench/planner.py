@@ -115,6 +115,18 @@ def _run(inst: PlanningInstance, name: str, args: argparse.Namespace) -> dict[st
     }
 
 
+def _option_value(raw: str) -> bool | int | float | str:
+    """HiGHS option value from text: true/false, int, float, else the string."""
+    if raw.lower() in ("true", "false"):
+        return raw.lower() == "true"
+    for conv in (int, float):
+        try:
+            return conv(raw)
+        except ValueError:
+            pass
+    return raw
+
+
 def _q(values: list[float], q: float) -> float:
     return float(np.quantile(np.asarray(values), q)) if values else float("nan")
 
@@ -243,9 +255,23 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     ap.add_argument("--seed", type=int, default=0, help="base seed")
     ap.add_argument("--no-warm-start", action="store_true")
+    ap.add_argument(
+        "--highs-option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="extra HiGHS option for every MILP solve (repeatable), e.g. mip_heuristic_effort=0",
+    )
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "results" / "planner.md")
     ap.add_argument("--raw", type=Path, default=None, help="also write the raw rows as JSON")
     args = ap.parse_args(argv)
+    from fleetwatch.planner import milp as milp_mod
+
+    for item in args.highs_option:
+        name, sep, raw = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--highs-option {item!r}: write NAME=VALUE")
+        milp_mod.HIGHS_EXTRA_OPTIONS[name.strip()] = _option_value(raw.strip())
 
     started = datetime.now(UTC)
     t0 = time.perf_counter()
@@ -282,7 +308,8 @@ def main(argv: list[str] | None = None) -> int:
         f"- machine: {_machine()}",
         f"- command: `{cmd}`",
         f"- settings: time limit {args.time_limit:g} s, mip_rel_gap {args.gap:g}, threads {args.threads}, "
-        f"warm start {'off' if args.no_warm_start else 'on (fast planner)'}, fallback incumbent",
+        f"warm start {'off' if args.no_warm_start else 'on (fast planner)'}, fallback incumbent"
+        + (f", HiGHS options {' '.join(args.highs_option)}" if args.highs_option else ""),
         "- instances: random_cluster_instance (origins within 300 m, trips 1–3 km, α = 0.3, "
         "realistic beliefs), seed = base + 1000 K + i",
         "- times are wall-clock of one `plan()` call (MILP: includes the warm start and the model build)",

@@ -146,6 +146,7 @@ class PlannerParams:
     node_limit: int = _spec(0, lo=0, doc="branch-and-bound node limit (0: none)")
     fallback: str = _spec("incumbent", choices=("incumbent", "paper"), doc="what to fly on a limit")
     warm_start: bool = _spec(True, doc="start the MILP from the fast planner's routes")
+    fast_effort: str = _spec("default", choices=("default", "thorough"), doc="fast planner's search effort")
 
 
 @dataclass(frozen=True)

@@ -253,3 +253,18 @@ def test_wrong_solver_objective_is_not_trusted(
     assert res.status == RouteStatus.FEASIBLE
     assert res.extra["objective_mismatch"] > 0
     assert res.objective < res.objective_planned  # type: ignore[operator]
+
+
+def test_extra_highs_options_are_applied_and_checked(
+    tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Benchmark HiGHS options keep the optimum; an unknown option is a labelled fallback."""
+    best, _ = enumerate_optimum(tiny2)
+    monkeypatch.setattr(milp_mod, "HIGHS_EXTRA_OPTIONS", {"mip_heuristic_effort": 0.0, "presolve": "off"})
+    res = plan(tiny2, EXACT)
+    assert res.status == RouteStatus.OPTIMAL
+    assert res.objective == pytest.approx(best, rel=1e-6)
+    monkeypatch.setattr(milp_mod, "HIGHS_EXTRA_OPTIONS", {"no_such_option": 1})
+    res = plan(tiny2, replace(EXACT, fallback="paper"))
+    assert res.status == RouteStatus.FALLBACK
+    assert res.fallback_reason is not None and "no_such_option" in res.fallback_reason

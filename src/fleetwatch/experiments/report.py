@@ -1,4 +1,3 @@
-# mypy: disable-error-code="import-untyped"
 """Report of a sweep: statistics tables (CSV, Markdown, LaTeX) and plots.
 
 :func:`build_report` reads a results store and writes into ``OUT``:

@@ -1,4 +1,3 @@
-# mypy: disable-error-code="import-untyped"
 """Statistics over seeds: means with confidence intervals, paired strategy comparisons.
 
 - :func:`mean_ci`: mean and two-sided Student-t confidence interval,

@@ -1,4 +1,3 @@
-# mypy: disable-error-code="import-untyped"
 """The results store of a sweep: a Parquet dataset with one file per finished run.
 
 Layout of a sweep's output folder ``OUT``::

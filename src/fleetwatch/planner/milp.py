@@ -36,7 +36,7 @@ from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
 
-__all__ = ["TIME_FLOW_DEFAULT", "build_model", "extract_routes", "solve_milp"]
+__all__ = ["HIGHS_EXTRA_OPTIONS", "TIME_FLOW_DEFAULT", "build_model", "extract_routes", "solve_milp"]
 
 IntArray = npt.NDArray[np.int64]
 
@@ -45,6 +45,10 @@ IntArray = npt.NDArray[np.int64]
 _PRESOLVE_RULE_OFF_WITH_START = 32768
 TIME_FLOW_DEFAULT = False
 """Whether :func:`solve_milp` adds the arc-time flow extension (docs/planner.md)."""
+HIGHS_EXTRA_OPTIONS: dict[str, bool | int | float | str] = {}
+"""Extra HiGHS options set on every solve (benchmark ablations, ``bench/planner.py
+--highs-option``); empty by default: no option change measured faster
+(``bench/results/planner.md``, run 4)."""
 # Planned and re-evaluated rewards may differ by solver tolerances only.
 _MISMATCH_REL = 1e-5
 
@@ -334,6 +338,10 @@ def _run_highs(
             h.setOptionValue(name, value)
         if opts.node_limit is not None:
             h.setOptionValue("mip_max_nodes", int(opts.node_limit))
+        for extra_name, extra_value in HIGHS_EXTRA_OPTIONS.items():
+            if h.setOptionValue(extra_name, extra_value) == highspy.HighsStatus.kError:
+                info["error"] = f"HiGHS rejected option {extra_name} = {extra_value!r}"
+                return "Error", None, info
         st = h.passModel(lp)
         if st == highspy.HighsStatus.kError:
             info["error"] = "passModel rejected the model"

@@ -55,6 +55,7 @@ def planner_options(params: Parameters) -> PlannerOptions:
         fallback=p.fallback,
         warm_start=p.warm_start,
         seed=params.seed,
+        fast_effort=p.fast_effort,
     )
 
 
