@@ -20,10 +20,7 @@ def test_size_is_inside_the_papers_bands() -> None:
 def test_cerda_pitch_and_avenues() -> None:
     """Most segments are one 133.3 m block long and the named avenues are present."""
     net = eixample_network()
-    assert (
-        abs(float(np.median(net.seg_length_m[net.seg_attrs["street_type"] == "Carrer"])) - 133.3)
-        < 1.0
-    )
+    assert abs(float(np.median(net.seg_length_m[net.seg_attrs["street_type"] == "Carrer"])) - 133.3) < 1.0
     names = set(net.seg_attrs["name"])
     for avenue in (
         "Avinguda Diagonal",

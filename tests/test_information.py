@@ -76,9 +76,7 @@ def test_random_field_is_seeded_and_smooth() -> None:
     assert np.corrcoef(la[:-1][same_node], la[1:][same_node])[0, 1] > 0.8
 
 
-def test_beta_csv_by_segment_and_by_nodes(
-    tmp_path: Path, square_with_diagonal: RoadNetwork
-) -> None:
+def test_beta_csv_by_segment_and_by_nodes(tmp_path: Path, square_with_diagonal: RoadNetwork) -> None:
     """β CSVs by segment index or by original node ids give the same array."""
     net = square_with_diagonal
     p1 = tmp_path / "b1.csv"
@@ -86,9 +84,7 @@ def test_beta_csv_by_segment_and_by_nodes(
     p2 = tmp_path / "b2.csv"
     p2.write_text(
         "u,v,beta\n"
-        + "".join(
-            f"{net.node_ids[net.seg_v[s]]},{net.node_ids[net.seg_u[s]]},{s + 1}\n" for s in range(5)
-        )
+        + "".join(f"{net.node_ids[net.seg_v[s]]},{net.node_ids[net.seg_u[s]]},{s + 1}\n" for s in range(5))
     )
     np.testing.assert_array_equal(beta_from_csv(net, p1), np.arange(1, 6))
     np.testing.assert_array_equal(beta_from_spec(net, f"csv:{p2}"), np.arange(1, 6))

@@ -169,9 +169,7 @@ class InformationModel:
         age = np.asarray(t, dtype=np.float64) - np.asarray(last_visit, dtype=np.float64)
         return np.minimum(self.rate * np.maximum(age, 0.0), self.r_max)
 
-    def reward_at(
-        self, segments: npt.ArrayLike, t: npt.ArrayLike, last_visit: FloatArray
-    ) -> FloatArray:
+    def reward_at(self, segments: npt.ArrayLike, t: npt.ArrayLike, last_visit: FloatArray) -> FloatArray:
         """Reward of scanning ``segments`` at times ``t`` given full last-visit array."""
         seg = np.asarray(segments, dtype=np.int64)
         age = np.asarray(t, dtype=np.float64) - last_visit[seg]
@@ -202,17 +200,13 @@ def beta_street_class(
     Segments without a class, or with an unknown one, get factor 1.
     """
     factors = table or STREET_CLASS_FACTOR
-    attr = attribute or next(
-        (a for a in ("street_type", "highway") if a in network.seg_attrs), None
-    )
+    attr = attribute or next((a for a in ("street_type", "highway") if a in network.seg_attrs), None)
     if attr is None:
         return beta_uniform(network, base)
     if attr not in network.seg_attrs:
         raise ConfigError(f"the network has no segment attribute {attr!r}")
     raw = network.seg_attrs[attr]
-    classes, inverse = np.unique(
-        np.asarray([str(c).strip().lower() for c in raw]), return_inverse=True
-    )
+    classes, inverse = np.unique(np.asarray([str(c).strip().lower() for c in raw]), return_inverse=True)
     f = np.array([factors.get(str(c), 1.0) for c in classes])
     return base * f[inverse]
 
@@ -239,9 +233,7 @@ def beta_from_csv(network: RoadNetwork, path: str | Path) -> FloatArray:
         try:
             b = float(row["beta"])
         except ValueError:
-            raise ConfigError(
-                f"β file {p} line {k}: beta {row['beta']!r} is not a number"
-            ) from None
+            raise ConfigError(f"β file {p} line {k}: beta {row['beta']!r} is not a number") from None
         if "segment" in cols:
             s = int(row["segment"])
         else:

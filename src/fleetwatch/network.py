@@ -142,24 +142,16 @@ class RoadNetwork:
         ids = np.asarray(node_ids)
         coords = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
         if ids.shape[0] != coords.shape[0]:
-            raise NetworkError(
-                f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates"
-            )
+            raise NetworkError(f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates")
         if ids.shape[0] == 0:
-            raise NetworkError(
-                f"{where}: the network has no nodes; give a file with at least one edge"
-            )
+            raise NetworkError(f"{where}: the network has no nodes; give a file with at least one edge")
         if not np.all(np.isfinite(coords)):
             bad = ids[~np.all(np.isfinite(coords), axis=1)][0]
-            raise NetworkError(
-                f"{where}: node {_py(bad)!r} has a non-finite coordinate; fix its x/y"
-            )
+            raise NetworkError(f"{where}: node {_py(bad)!r} has a non-finite coordinate; fix its x/y")
         uniq, first = np.unique(ids, return_index=True)
         if uniq.shape[0] != ids.shape[0]:
             dup = ids[np.setdiff1d(np.arange(ids.shape[0]), first)][0]
-            raise NetworkError(
-                f"{where}: node id {_py(dup)!r} appears twice; node ids must be unique"
-            )
+            raise NetworkError(f"{where}: node id {_py(dup)!r} appears twice; node ids must be unique")
 
         eu = np.asarray(edge_u)
         ev = np.asarray(edge_v)
@@ -167,9 +159,7 @@ class RoadNetwork:
         if not (eu.shape == ev.shape == lengths.shape):
             raise NetworkError(f"{where}: edge columns have different lengths")
         if eu.shape[0] == 0:
-            raise NetworkError(
-                f"{where}: the network has no edges; give a file with at least one edge"
-            )
+            raise NetworkError(f"{where}: the network has no edges; give a file with at least one edge")
         # Map identifiers to indices; unknown identifiers are an error.
         order = np.argsort(ids, kind="stable")
         sorted_ids = ids[order]
@@ -456,9 +446,7 @@ class RoadNetwork:
             )
         for s in range(self.n_segments):
             attrs = {k: _py(v[s]) for k, v in self.seg_attrs.items()}
-            g.add_edge(
-                int(self.seg_u[s]), int(self.seg_v[s]), length=float(self.seg_length_m[s]), **attrs
-            )
+            g.add_edge(int(self.seg_u[s]), int(self.seg_v[s]), length=float(self.seg_length_m[s]), **attrs)
         return g
 
 

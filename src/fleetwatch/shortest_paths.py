@@ -78,9 +78,7 @@ class ShortestPaths:
         if hit is not None:
             self._rows.move_to_end(source)
             return hit
-        dist, pred = csgraph.dijkstra(
-            self._graph, directed=False, indices=source, return_predecessors=True
-        )
+        dist, pred = csgraph.dijkstra(self._graph, directed=False, indices=source, return_predecessors=True)
         entry = (np.asarray(dist, dtype=np.float64), np.asarray(pred, dtype=np.int32))
         entry[0].setflags(write=False)
         self._rows[source] = entry
@@ -97,11 +95,7 @@ class ShortestPaths:
         src = np.asarray(sources, dtype=np.int64).ravel()
         if self._dist is not None:
             return self._dist[src]
-        return (
-            np.vstack([self.row_m(int(s)) for s in src])
-            if src.size
-            else np.empty((0, self.n_nodes))
-        )
+        return np.vstack([self.row_m(int(s)) for s in src]) if src.size else np.empty((0, self.n_nodes))
 
     @property
     def matrix_m(self) -> FloatArray:

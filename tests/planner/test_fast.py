@@ -29,8 +29,6 @@ DATA_DIR = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "bar
 FAST = PlannerOptions(planner="fast")
 
 
-
-
 def _loop_instance(offsets: tuple[float, ...]) -> PlanningInstance:
     """Five nodes: shortest 0-1-2 (200 m, seen in the future: worth 0) and a detour
     0-3-4-2 (100 + 200 + 100 m, never seen). β = 1e-3, speed 10 m/s, T = 1000 s,

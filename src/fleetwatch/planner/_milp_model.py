@@ -34,6 +34,8 @@ BoolArray = npt.NDArray[np.bool_]
 
 # Ellipse membership tolerance (s): budgets are often an exact multiple of block times.
 PRUNE_TOL_S = 1e-7
+TF_ARC_LOWER = True
+"""With the arc-time flow: also add the per-arc lower rows ``z' ≥ w x``."""
 
 
 @dataclass
@@ -366,6 +368,18 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
                 0.0,
             )
             waste = np.maximum(b.t_lb[tl] + tau - b.t_lb[hl], 0.0)
+            if TF_ARC_LOWER:
+                # Per arc, z' ≥ w x: arriving at j via i cannot beat lb_i + τ.
+                pos_w = np.flatnonzero(waste > 1e-9)
+                n_w = pos_w.shape[0]
+                rows.add(
+                    n_w,
+                    np.concatenate([np.arange(n_w), np.arange(n_w)]),
+                    np.concatenate([zc[pos_w], xc[pos_w]]),
+                    np.concatenate([np.ones(n_w), -waste[pos_w]]),
+                    0.0,
+                    np.inf,
+                )
             d_loc = b.node_local[b.destination]
             row_of = np.arange(nn) - (np.arange(nn) > d_loc)  # skip D's row
             keep_t = tl != d_loc  # (no arc leaves D anyway)

@@ -215,9 +215,7 @@ class PlanningInstance:
         except PlanningError:
             raise
         except KeyError as exc:
-            raise PlanningError(
-                f"{where}: missing field {exc.args[0]!r}; see docs/planner.md"
-            ) from None
+            raise PlanningError(f"{where}: missing field {exc.args[0]!r}; see docs/planner.md") from None
         except (TypeError, ValueError) as exc:
             raise PlanningError(f"{where}: malformed value ({exc}); see docs/planner.md") from None
 
@@ -252,12 +250,7 @@ def _check_network(net: RoadNetwork, where: str) -> None:
     n = net.n_nodes
     if net.n_segments == 0:
         raise PlanningError(f"{where}: the network has no segments")
-    if (
-        np.any(net.seg_u < 0)
-        or np.any(net.seg_v >= n)
-        or np.any(net.seg_v < 0)
-        or np.any(net.seg_u >= n)
-    ):
+    if np.any(net.seg_u < 0) or np.any(net.seg_v >= n) or np.any(net.seg_v < 0) or np.any(net.seg_u >= n):
         raise PlanningError(f"{where}: a segment names a node outside 0..{n - 1}")
     if np.any(net.seg_u == net.seg_v):
         raise PlanningError(f"{where}: a segment is a self-loop")

@@ -72,9 +72,7 @@ def validate_routes(
             out.append(RouteCheck(False, f"starts at {route[0]}, not at origin {d.origin}"))
             continue
         if route[-1] != d.destination:
-            out.append(
-                RouteCheck(False, f"ends at {route[-1]}, not at destination {d.destination}")
-            )
+            out.append(RouteCheck(False, f"ends at {route[-1]}, not at destination {d.destination}"))
             continue
         if np.unique(route).shape[0] != route.shape[0]:
             out.append(RouteCheck(False, "visits a node twice (not a simple path)"))
@@ -95,9 +93,7 @@ def validate_routes(
     return out
 
 
-def scan_times(
-    instance: PlanningInstance, routes: Sequence[npt.ArrayLike]
-) -> npt.NDArray[np.float64]:
+def scan_times(instance: PlanningInstance, routes: Sequence[npt.ArrayLike]) -> npt.NDArray[np.float64]:
     """Earliest planned scan time (global clock) per segment; ``inf`` where unvisited."""
     net = instance.network
     first = np.full(net.n_segments, np.inf)
@@ -106,9 +102,7 @@ def scan_times(
         arcs = _route_arcs(instance, route)
         if arcs.size == 0:
             continue
-        t_arrive = (
-            instance.t_now_s + d.offset_s + np.cumsum(net.arc_length_m[arcs]) / instance.speed_mps
-        )
+        t_arrive = instance.t_now_s + d.offset_s + np.cumsum(net.arc_length_m[arcs]) / instance.speed_mps
         np.minimum.at(first, arcs // 2, t_arrive)
     return first
 
