@@ -116,6 +116,9 @@ class SimulationParams:
     strategies: list[str] = _spec(list(STRATEGIES), doc="strategies to run, in order")
     horizon_cap_s: float = _spec(21600.0, lo=0.0, lo_open=True, doc="stop a run at this time (s)")
     chunk_size: int = _spec(3, lo=1, doc="most drones in one joint planner call")
+    planner_workers: int = _spec(
+        1, lo=1, doc="processes for independent clusters' planner calls at one instant (1: serial)"
+    )
     reserve_margin_pct: float = _spec(
         2.0, lo=0.0, hi=100.0, doc="battery kept on top of the reserve to reach a station (%)"
     )

@@ -53,6 +53,28 @@ def test_time_flow_extension_does_not_change_the_optimum(time_flow: bool) -> Non
     assert res.extra["time_flow"] is time_flow
 
 
+@pytest.mark.parametrize("k", [1, 2])
+@pytest.mark.parametrize("seed", [0, 1, 4, 5])
+def test_ablation_switches_keep_the_enumerated_optimum(
+    k: int, seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Per-segment scan rows and the arc-time flow with per-arc lower rows cut no optimum."""
+    from fleetwatch.planner import _milp_model
+
+    inst = tiny_grid_instance(k, seed=seed, alpha=1.0)
+    best, _ = enumerate_optimum(inst)
+    monkeypatch.setattr(_milp_model, "SCAN_PAIR_ROWS", True)
+    monkeypatch.setattr(_milp_model, "TF_ARC_LOWER", True)
+    for time_flow in (False, True):
+        res = solve_milp(inst, EXACT, time_flow=time_flow)
+        assert res.status == RouteStatus.OPTIMAL
+        assert evaluate_routes(inst, res.routes) == pytest.approx(best, rel=1e-6)
+        assert res.objective_planned == pytest.approx(best, rel=1e-6)
+    plain = build_model(inst, "exact")
+    monkeypatch.setattr(_milp_model, "SCAN_PAIR_ROWS", False)
+    assert plain.n_rows < build_model(inst, "exact").n_rows  # the switch took effect
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_paper_timing_never_beats_the_true_optimum(seed: int) -> None:
     """One-sided timing may plan more than its routes earn, never less; real ≤ optimum."""

@@ -211,7 +211,7 @@ def test_invariant_violation_is_fatal_when_strict(
             planner="fake",
         )
 
-    monkeypatch.setattr("fleetwatch.sim.simulator.plan", bad_plan)
+    monkeypatch.setattr("fleetwatch.sim.parallel.plan", bad_plan)
     with pytest.raises(SimulationInvariantError, match="does not start"):
         simulate(small_params, "distributed", network=grid6, strict=True)
 
@@ -234,3 +234,37 @@ def test_station_ids_from_config(line4: RoadNetwork) -> None:
     with pytest.raises(ConfigError, match="node id 42") as info:
         charging_stations(line4, bad.fleet)
     assert "\n" not in str(info.value)
+
+
+def test_parallel_planner_calls_match_serial(grid6: RoadNetwork, small_params: Parameters) -> None:
+    """With planner_workers = 2, clusters triggered at one instant are planned in worker
+    processes and the run is identical to the serial one: same metrics (timings aside)
+    and the same trajectory, event and planner-call logs."""
+    from fleetwatch.sim.parallel import ClusterPlanner
+
+    params = small_params.replace(
+        **{"fleet.n_drones": 16, "demand.n_parcels": 32, "planning.comm_range_m": 150.0}
+    )
+    sizes: list[int] = []
+    original = ClusterPlanner.plan_many
+
+    def counting(self: ClusterPlanner, t: float, jobs: list) -> list:  # type: ignore[type-arg]
+        sizes.append(len(jobs))
+        return original(self, t, jobs)
+
+    serial = simulate(params, "decentralized", network=grid6, strict=True)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(ClusterPlanner, "plan_many", counting)
+        parallel = simulate(
+            params.replace(**{"simulation.planner_workers": 2}), "decentralized", network=grid6, strict=True
+        )
+    assert max(sizes) >= 2, "the scenario must trigger two clusters at one instant"
+    timing = {"cpu_s_per_call", "wall_s"}
+    assert {k: v for k, v in serial.metrics.items() if k not in timing} == {
+        k: v for k, v in parallel.metrics.items() if k not in timing
+    }
+    for log in ("trajectory", "events"):
+        assert serial.tables[log] == parallel.tables[log]
+    calls_s, calls_p = serial.tables["planner_calls"], parallel.tables["planner_calls"]
+    for col in set(calls_s) - {"cpu_s", "wall_s"}:
+        np.testing.assert_array_equal(np.asarray(calls_s[col]), np.asarray(calls_p[col]), err_msg=col)

@@ -36,6 +36,9 @@ BoolArray = npt.NDArray[np.bool_]
 PRUNE_TOL_S = 1e-7
 TF_ARC_LOWER = True
 """With the arc-time flow: also add the per-arc lower rows ``z' ≥ w x``."""
+SCAN_PAIR_ROWS = False
+"""Exact timing: one earliest-scan row (2h) per (segment, drone) instead of one per arc
+(valid, 6 % fewer rows, no measurable speed-up: off; ``bench/results/planner.md``, run 4)."""
 
 
 @dataclass
@@ -408,8 +411,40 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
     # (2h) earliest scan: t_scan[s] − t[j,k] + M x[a,k] ≤ M,  M = ub(t_scan) − lb(t_j).
     tm = in_model.copy()
     tm[in_model] = timed[sl[in_model]]
+    paired = np.zeros(tm.shape[0], dtype=bool)
+    if timing == "exact" and SCAN_PAIR_ROWS and tm.shape[0] > 1:
+        # Exact timing, both directions of a segment kept for the same drone: one row
+        #   t_scan ≤ t_u + τ x[u→v] + M (1 − x[u→v] − x[v→u]),  M = ub(t_scan) − lb(t_u),
+        # i.e. t_scan ≤ t_v (= t_u + τ) if u→v is flown, ≤ t_u if v→u is flown (no
+        # U-turn: at most one), ≤ ub(t_scan) otherwise. The M term vanishes as soon as
+        # the LP flies the segment in either direction, which the two per-arc rows do not.
+        p0 = np.flatnonzero(
+            tm[:-1]
+            & tm[1:]
+            & (all_arc[:-1] % 2 == 0)
+            & (all_arc[1:] == all_arc[:-1] + 1)
+            & (all_k[:-1] == all_k[1:])
+        )
+        tail_col = np.concatenate([b.t_col + b.node_local[net.arc_tail[b.arcs]] for b in blocks])
+        tail_lb = np.concatenate([b.t_lb[b.node_local[net.arc_tail[b.arcs]]] for b in blocks])
+        m_pair = ts_ub[sl[p0]] - tail_lb[p0]
+        paired[p0] = True
+        paired[p0 + 1] = True
+        p0 = p0[m_pair > 1e-9]  # else ub(t_scan) ≤ lb(t_u) and the row is redundant
+        m_pair = m_pair[m_pair > 1e-9]
+        n_p = p0.shape[0]
+        ar = np.arange(n_p)
+        tau_p = tau_all[all_arc[p0]]
+        rows.add(
+            n_p,
+            np.concatenate([ar, ar, ar, ar]),
+            np.concatenate([ts_col[sl[p0]], tail_col[p0], x_cols_all[p0], x_cols_all[p0 + 1]]),
+            np.concatenate([np.ones(n_p), -np.ones(n_p), m_pair - tau_p, m_pair]),
+            -np.inf,
+            m_pair,
+        )
     m_scan = ts_ub[sl[tm]] - head_lb[tm]
-    need = m_scan > 1e-9  # otherwise t_scan ≤ t_j holds for any t_j
+    need = (m_scan > 1e-9) & ~paired[tm]  # otherwise t_scan ≤ t_j holds for any t_j
     idx = np.flatnonzero(tm)[need]
     m_scan = m_scan[need]
     tj_col = np.concatenate([b.t_col + b.node_local[net.arc_head[b.arcs]] for b in blocks])[idx]

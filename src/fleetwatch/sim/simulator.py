@@ -27,14 +27,15 @@ import numpy.typing as npt
 from fleetwatch.information import InformationModel, beta_from_spec
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
-from fleetwatch.planner import plan, shortest_routes
+from fleetwatch.planner import shortest_routes
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult
-from fleetwatch.planner.validate import evaluate_routes, scan_times
+from fleetwatch.planner.validate import evaluate_routes
 from fleetwatch.sim.clusters import components, groups, new_join_clusters
 from fleetwatch.sim.demand import Orders, make_orders
 from fleetwatch.sim.dispatch import assign
 from fleetwatch.sim.fleet import FleetStart, charging_stations, initial_fleet
+from fleetwatch.sim.parallel import ClusterPlanner
 from fleetwatch.sim.strategies import (
     check_strategy,
     chunks,
@@ -156,7 +157,10 @@ def simulate(
     orders = make_orders(net, params.demand, demand_rng)
     stations = charging_stations(net, params.fleet)
     sim = _Sim(params, strategy, net, inf, fleet, orders, stations, opts, strict, progress)
-    return sim.run()
+    try:
+        return sim.run()
+    finally:
+        sim.cluster_planner.close()
 
 
 class _Sim:
@@ -192,6 +196,9 @@ class _Sim:
         self.pct_per_m = self.pct_per_s / self.speed
         self.margin = params.simulation.reserve_margin_pct
         self.chunk = params.simulation.chunk_size
+        self.cluster_planner = ClusterPlanner(
+            network, info, opts, self.speed, params.simulation.planner_workers
+        )
 
         n = params.fleet.n_drones
         self.n = n
@@ -395,31 +402,28 @@ class _Sim:
         budget = float(min(detour, battery))
         return j, DroneTask(drone_id=k, origin=origin, destination=dest, offset_s=dt, budget_s=budget)
 
-    def _plan_cluster(self, members: list[int], belief: FloatArray) -> list[_Chunk]:
-        """Plan the delivering ``members`` jointly, in chunks; later chunks see earlier visits.
+    def _plan_clusters(self, clusters: list[tuple[list[int], FloatArray]]) -> list[list[_Chunk]]:
+        """Plan each cluster's delivering members jointly, in chunks (later chunks see
+        earlier chunks' visits).
 
-        Pure with respect to the simulation state (reads it, changes nothing), so the
-        clusters triggered at one instant — disjoint drones, their own beliefs — can be
-        planned in any order or in parallel and applied afterwards in a fixed order
-        with identical results (issue 6).
+        Pure with respect to the simulation state (reads it, changes nothing): the
+        clusters triggered at one instant — disjoint drones, their own beliefs — are
+        planned independently (in parallel with ``simulation.planner_workers`` > 1) and
+        applied afterwards in cluster order, with results identical to a serial run.
         """
-        tasks = [(k, jt) for k in members if (jt := self._task(k)) is not None]
-        seen = belief.copy()
-        out = []
-        for chunk in chunks(tasks, self.chunk):
-            inst = PlanningInstance(
-                network=self.net,
-                drones=[task for _, (_, task) in chunk],
-                last_visit=seen,
-                t_now_s=self.t,
-                info=self.info,
-                speed_mps=self.speed,
-            )
-            res = plan(inst, self.opts)
-            out.append(_Chunk([k for k, _ in chunk], [j for _, (j, _) in chunk], inst, res))
-            st = scan_times(inst, res.routes)
-            seen = np.where(np.isfinite(st), np.maximum(seen, st), seen)
-        return out
+        chunked = [
+            (chunks([(k, jt) for k in members if (jt := self._task(k)) is not None], self.chunk), belief)
+            for members, belief in clusters
+        ]
+        jobs = [([[task for _, (_, task) in ch] for ch in cks], belief) for cks, belief in chunked]
+        planned = self.cluster_planner.plan_many(self.t, jobs)
+        return [
+            [
+                _Chunk([k for k, _ in ch], [j for _, (j, _) in ch], inst, res)
+                for ch, (inst, res) in zip(cks, pl, strict=True)
+            ]
+            for (cks, _), pl in zip(chunked, planned, strict=True)
+        ]
 
     def _apply(self, planned: list[_Chunk], trigger: str) -> None:
         """Log the planner calls of one cluster and fly the new routes."""
@@ -465,7 +469,7 @@ class _Sim:
                 self._set_route(k, j, np.asarray(route, dtype=np.int64))
 
     def _replan(self, members: list[int], belief: FloatArray, trigger: str) -> None:
-        self._apply(self._plan_cluster(members, belief), trigger)
+        self._apply(self._plan_clusters([(members, belief)])[0], trigger)
 
     # ------------------------------------------------------------------ legs
     def _pickup(self, k: int) -> None:
@@ -553,11 +557,11 @@ class _Sim:
             jobs.append((ids, [k for k in ids if self.state[k] == DELIVER]))
         # Plan every triggered cluster first, then apply in cluster order: the clusters
         # are independent, so this is the serial order a parallel map must reproduce.
-        planned = [self._plan_cluster(dl, self.belief[ids[0]]) if dl else [] for ids, dl in jobs]
-        for (_, dl), pc in zip(jobs, planned, strict=True):
+        planned = iter(self._plan_clusters([(dl, self.belief[ids[0]]) for ids, dl in jobs if dl]))
+        for _, dl in jobs:
             if dl:
                 self._event("replan", -1, -1, -1, ";".join(map(str, dl)))
-                self._apply(pc, "merge")
+                self._apply(next(planned), "merge")
         self.prev_labels = labels
 
     # ------------------------------------------------------------------ loop
