@@ -35,26 +35,12 @@ import numpy as np
 
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
-from fleetwatch.sim.outputs import read_table
+from fleetwatch.sim.outputs import METRIC_KEYS, read_table
 from fleetwatch.sim.simulator import BUDGET_TOL_S, build_information, load_run_network
 
 __all__ = ["RECOMPUTED_KEYS", "recompute_metrics"]
 
-RECOMPUTED_KEYS = (
-    "total_info_gain",
-    "coverage_pct",
-    "aoi_pct",
-    "delivery_delay_pct",
-    "planner_calls",
-    "cpu_s_per_call",
-    "parcels_delivered",
-    "horizon_s",
-    "horizon_cap_hit",
-    "fallbacks",
-    "largest_cluster",
-    "min_battery_pct",
-    "budget_overruns",
-)
+RECOMPUTED_KEYS = tuple(k for k in METRIC_KEYS if k not in ("wall_s", "invariant_violations"))
 """The metrics :func:`recompute_metrics` returns (all but ``wall_s`` and
 ``invariant_violations``)."""
 
