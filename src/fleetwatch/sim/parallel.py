@@ -13,13 +13,16 @@ and information model once, and is closed with :meth:`ClusterPlanner.close`.
 from __future__ import annotations
 
 import multiprocessing
+import warnings
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch._errors import FleetwatchWarning
 from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
 from fleetwatch.planner import plan
@@ -134,7 +137,20 @@ class ClusterPlanner:
                 initializer=_init_worker,
                 initargs=(self.network, self.info, self.opts, self.speed),
             )
-        remote = list(self._pool.map(_worker_plan, [(t_now_s, job) for job in jobs]))
+        try:
+            remote = list(self._pool.map(_worker_plan, [(t_now_s, job) for job in jobs]))
+        except BrokenProcessPool:
+            # A worker died (e.g. a script without an ``if __name__ == "__main__":``
+            # guard). Planning serially gives the same results, so carry on that way.
+            self.close()
+            self.workers = 1
+            warnings.warn(
+                "planner worker processes failed to start; planning serially "
+                "(guard the script's entry point with if __name__ == '__main__':)",
+                FleetwatchWarning,
+                stacklevel=2,
+            )
+            return [self._plan(t_now_s, job) for job in jobs]
         return [self._plan(t_now_s, job, iter(res)) for job, res in zip(jobs, remote, strict=True)]
 
     def _plan(
@@ -145,5 +161,5 @@ class ClusterPlanner:
     def close(self) -> None:
         """Shut the worker pool down (if one was started)."""
         if self._pool is not None:
-            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
