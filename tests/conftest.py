@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from fleetwatch.network import RoadNetwork
@@ -15,20 +14,8 @@ BARCELONA = SHARED_DATA / "barcelona"
 
 
 def grid_network(rows: int, cols: int, pitch: float = 100.0) -> RoadNetwork:
-    """A rows × cols square grid with unit-free node ids ``r*cols + c``."""
-    ids = np.arange(rows * cols)
-    xy = np.stack([(ids % cols) * pitch, (ids // cols) * pitch], axis=1).astype(float)
-    u, v = [], []
-    for r in range(rows):
-        for c in range(cols):
-            i = r * cols + c
-            if c + 1 < cols:
-                u.append(i)
-                v.append(i + 1)
-            if r + 1 < rows:
-                u.append(i)
-                v.append(i + cols)
-    return RoadNetwork.from_edges(ids, xy, u, v, np.full(len(u), pitch), name=f"grid{rows}x{cols}")
+    """A rows × cols square grid with node ids ``r*cols + c`` (``RoadNetwork.grid``)."""
+    return RoadNetwork.grid(rows, cols, pitch)
 
 
 @pytest.fixture

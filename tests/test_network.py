@@ -127,3 +127,14 @@ def test_to_networkx_preserves_structure(grid3: RoadNetwork) -> None:
     g = grid3.to_networkx()
     assert g.number_of_nodes() == 9 and g.number_of_edges() == 12
     assert all(d["length"] == 100.0 for _, _, d in g.edges(data=True))
+
+
+def test_grid_builder_counts_and_positions() -> None:
+    """A 3 × 4 grid has 12 nodes and 3·3 + 2·4 = 17 segments of the pitch; node r*cols+c
+    sits at (c, r) · pitch from the origin."""
+    net = RoadNetwork.grid(3, 4, 50.0, origin_xy=(10.0, 20.0))
+    assert (net.n_nodes, net.n_segments) == (12, 17)
+    assert np.all(net.seg_length_m == 50.0)
+    assert tuple(net.xy[6]) == (10.0 + 2 * 50.0, 20.0 + 1 * 50.0)
+    assert net.segment_between(5, 6) >= 0 and net.segment_between(5, 9) >= 0
+    assert net.segment_between(3, 4) == -1  # end of row 0 to start of row 1

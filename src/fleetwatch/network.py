@@ -255,6 +255,47 @@ class RoadNetwork:
             crs=crs,
         )
 
+    @classmethod
+    def grid(
+        cls,
+        rows: int,
+        cols: int,
+        pitch_m: float = 100.0,
+        *,
+        origin_xy: tuple[float, float] = (0.0, 0.0),
+        name: str | None = None,
+    ) -> RoadNetwork:
+        """A ``rows × cols`` square grid, handy for small hand-checkable examples.
+
+        Node ``r * cols + c`` sits at ``origin + (c, r) · pitch_m``; every pair of
+        horizontal or vertical neighbours is joined by a segment of ``pitch_m``.
+
+        Parameters
+        ----------
+        rows, cols
+            Grid size (at least 1 × 2).
+        pitch_m
+            Distance between neighbouring crossings (m).
+        origin_xy
+            Coordinates of node 0 (m).
+        name
+            Network name (default ``"grid{rows}x{cols}"``).
+
+        Returns
+        -------
+        RoadNetwork
+        """
+        ids = np.arange(rows * cols)
+        r, c = ids // cols, ids % cols
+        xy = np.stack([origin_xy[0] + c * pitch_m, origin_xy[1] + r * pitch_m], axis=1).astype(float)
+        right = ids[c + 1 < cols]
+        up = ids[r + 1 < rows]
+        u = np.concatenate([right, up])
+        v = np.concatenate([right + 1, up + cols])
+        return cls.from_edges(
+            ids, xy, u, v, np.full(u.shape[0], float(pitch_m)), name=name or f"grid{rows}x{cols}"
+        )
+
     # ------------------------------------------------------------------ sizes
     @property
     def n_nodes(self) -> int:

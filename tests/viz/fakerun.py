@@ -37,18 +37,7 @@ CHARGE = 4.8  # %/min
 
 def grid_network(nx: int = 7, ny: int = 6, pitch: float = 120.0) -> RoadNetwork:
     """A ``nx × ny`` grid with ``pitch`` metres between crossings (node id = index)."""
-    ids = np.arange(nx * ny)
-    xy = np.array([[1000.0 + pitch * (i % nx), 2000.0 + pitch * (i // nx)] for i in ids])
-    u, v = [], []
-    for i in ids:
-        if i % nx < nx - 1:
-            u.append(i)
-            v.append(i + 1)
-        if i // nx < ny - 1:
-            u.append(i)
-            v.append(i + nx)
-    length = np.linalg.norm(xy[u] - xy[v], axis=1)
-    return RoadNetwork.from_edges(ids, xy, u, v, length, name="grid")
+    return RoadNetwork.grid(ny, nx, pitch, origin_xy=(1000.0, 2000.0), name="grid")
 
 
 def _write(path: Path, cols: dict[str, Any], schema: dict[str, pa.DataType]) -> None:

@@ -309,20 +309,7 @@ def tiny_grid_instance(
     n = rows * cols
     if n > 12 or rows < 2 or cols < 2:
         raise ConfigError("tiny grids have 2–12 nodes in at least 2 rows and 2 columns")
-    xy = np.array([(c * pitch_m, r * pitch_m) for r in range(rows) for c in range(cols)])
-    eu, ev = [], []
-    for r in range(rows):
-        for c in range(cols):
-            v = r * cols + c
-            if c + 1 < cols:
-                eu.append(v)
-                ev.append(v + 1)
-            if r + 1 < rows:
-                eu.append(v)
-                ev.append(v + cols)
-    net = RoadNetwork.from_edges(
-        np.arange(n), xy, np.array(eu), np.array(ev), np.full(len(eu), pitch_m), name="tiny grid"
-    )
+    net = RoadNetwork.grid(rows, cols, pitch_m, name="tiny grid")
     rng = np.random.default_rng(seed)
     belief = rng.uniform(0.0, t_now_s, size=net.n_segments)
     idx = rng.permutation(net.n_segments)
