@@ -140,21 +140,32 @@ def markdown_table(
     sel = _rows_of_point(summary, point)
     head = ["Method", "n", *(METRIC_LABELS.get(m, m) for m in metrics)]
     lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---", "--:"] + ["--:"] * len(metrics)) + "|"]
+    for s, n, cells in _table_rows(sel, metrics, missing="–", pm=" ± "):
+        name = _NAMES.get(s, s)
+        if s == "decentralized":
+            name = f"**{name}**"
+        lines.append("| " + " | ".join([name, str(n), *cells]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _table_rows(
+    sel: pd.DataFrame, metrics: Sequence[str], *, missing: str, pm: str
+) -> list[tuple[str, int, list[str]]]:
+    """``(strategy, n, cells)`` per strategy: ``mean{pm}half-width``, ``missing`` where absent."""
+    rows = []
     for s in _strategies(sel):
         rs = sel[sel["strategy"] == s].set_index("metric")
         n = int(rs["n"].max()) if not rs.empty else 0
         cells = []
         for m in metrics:
             if m not in rs.index:
-                cells.append("–")
+                cells.append(missing)
                 continue
             mean, half = _cell(m, rs.at[m, "mean"], rs.at[m, "ci_half_width"])
-            cells.append(f"{mean} ± {half}" if half else mean)
-        name = _NAMES.get(s, s)
-        if s == "decentralized":
-            name = f"**{name}**"
-        lines.append("| " + " | ".join([name, str(n), *cells]) + " |")
-    return "\n".join(lines) + "\n"
+            mean = missing if mean == "–" else mean
+            cells.append(f"{mean}{pm}{half}" if half else mean)
+        rows.append((s, n, cells))
+    return rows
 
 
 def _tex_escape(text: str) -> str:
@@ -217,17 +228,7 @@ def latex_table(
         f"        \\textbf{{Method}} & $n$ & {heads} \\\\",
         "        \\midrule",
     ]
-    for s in _strategies(sel):
-        rs = sel[sel["strategy"] == s].set_index("metric")
-        n = int(rs["n"].max()) if not rs.empty else 0
-        cells = []
-        for m in metrics:
-            if m not in rs.index:
-                cells.append("-")
-                continue
-            mean, half = _cell(m, rs.at[m, "mean"], rs.at[m, "ci_half_width"])
-            mean = "-" if mean == "–" else mean
-            cells.append(f"{mean} $\\pm$ {half}" if half else mean)
+    for s, n, cells in _table_rows(sel, metrics, missing="-", pm=" $\\pm$ "):
         name = _tex_escape(_NAMES.get(s, s))
         if s == "decentralized":
             name = f"\\textbf{{{name}}}"
