@@ -20,6 +20,17 @@ def _grid(n: int) -> tuple[int, int]:
     return (n + cols - 1) // cols, cols
 
 
+def _map_panels(run: RunFolder, strategies: Sequence[str] | None) -> tuple[Figure, np.ndarray, list[str]]:
+    """A figure with one map axes per strategy (spare grid cells hidden)."""
+    names = list(strategies) if strategies is not None else run.strategies
+    rows, cols = _grid(len(names))
+    fig = new_figure(5.2 * cols, 4.4 * rows)
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    for ax in axes[len(names) :]:
+        ax.set_visible(False)
+    return fig, axes[: len(names)], names
+
+
 def age_at_end(run: RunFolder, strategy: str) -> np.ndarray:
     """Age of information of every segment at the end of the run, in seconds.
 
@@ -43,15 +54,12 @@ def plot_coverage(run: RunFolder, strategies: Sequence[str] | None = None) -> Fi
     matplotlib.figure.Figure
         One map axes per strategy and a shared colour bar.
     """
-    names = list(strategies) if strategies is not None else run.strategies
+    fig, axes, names = _map_panels(run, strategies)
     net = run.network
-    rows, cols = _grid(len(names))
-    fig = new_figure(5.2 * cols, 4.4 * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     bounds = [0.5, 1.5, 2.5, 4.5, 6.5]  # 1, 2, 3–4, 5+ visits
     norm = BoundaryNorm(bounds, ncolors=256)
     mappable = None
-    for ax, name in zip(axes, names, strict=False):
+    for ax, name in zip(axes, names, strict=True):
         counts = run.strategy(name).visit_counts(run.strategy(name).horizon_s, net.n_segments)
         ax.add_collection(network_collection(net, colors=NETWORK, linewidths=0.5, gid="unvisited"))
         seen = counts > 0
@@ -64,10 +72,8 @@ def plot_coverage(run: RunFolder, strategies: Sequence[str] | None = None) -> Fi
         mappable = lc
         map_axes(ax, net)
         ax.set_title(f"{name}: coverage {100.0 * seen.mean():.1f} %")
-    for ax in axes[len(names) :]:
-        ax.set_visible(False)
     if mappable is not None:
-        cb = fig.colorbar(mappable, ax=list(axes[: len(names)]), shrink=0.8, ticks=[1, 2, 3.5, 5.5])
+        cb = fig.colorbar(mappable, ax=list(axes), shrink=0.8, ticks=[1, 2, 3.5, 5.5])
         cb.ax.set_yticklabels(["1", "2", "3–4", "5+"])
         cb.set_label("visits per segment (grey: never)")
     return fig
@@ -84,14 +90,11 @@ def plot_aoi(run: RunFolder, strategies: Sequence[str] | None = None) -> Figure:
     matplotlib.figure.Figure
         One map axes per strategy and a shared colour bar.
     """
-    names = list(strategies) if strategies is not None else run.strategies
+    fig, axes, names = _map_panels(run, strategies)
     net = run.network
-    rows, cols = _grid(len(names))
-    fig = new_figure(5.2 * cols, 4.4 * rows)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     norm = Normalize(0.0, run.horizon_s / 60.0)
     mappable = None
-    for ax, name in zip(axes, names, strict=False):
+    for ax, name in zip(axes, names, strict=True):
         age_min = age_at_end(run, name) / 60.0
         lc = network_collection(net, colors=None, linewidths=1.3, gid="age")
         lc.set_array(age_min)
@@ -101,9 +104,7 @@ def plot_aoi(run: RunFolder, strategies: Sequence[str] | None = None) -> Figure:
         mappable = lc
         map_axes(ax, net)
         ax.set_title(f"{name}: mean age {age_min.mean():.1f} min")
-    for ax in axes[len(names) :]:
-        ax.set_visible(False)
     if mappable is not None:
-        cb = fig.colorbar(mappable, ax=list(axes[: len(names)]), shrink=0.8)
+        cb = fig.colorbar(mappable, ax=list(axes), shrink=0.8)
         cb.set_label("age of information at the end (min)")
     return fig
