@@ -89,6 +89,21 @@ class DemandParams:
     order_rate_per_s: float = _spec(0.8, lo=0.0, lo_open=True, doc="Poisson arrival rate (orders/s)")
     n_parcels: int = _spec(150, lo=1, doc="number of parcels in a run")
     od_csv: str = _spec("", doc="CSV of origin,destination,release_s (empty: synthetic demand)")
+    model: str = _spec(
+        "zones",
+        choices=("zones", "dispersed"),
+        doc="synthetic demand: zones (gravity model between zone centroids) or dispersed (any node)",
+    )
+    n_zones: int = _spec(30, lo=2, doc="zone demand: number of zones (k-means on node positions)")
+    centre_decay_m: float = _spec(
+        2000.0,
+        lo=0.0,
+        lo_open=True,
+        doc="zone demand: exponential decay length of attraction from the centre (m)",
+    )
+    zone_deterrence_m: float = _spec(
+        1500.0, lo=0.0, lo_open=True, doc="zone demand: gravity model's trip-length deterrence d0 (m)"
+    )
     min_trip_m: float = _spec(1000.0, lo=0.0, doc="synthetic demand: shortest trip length (m)")
     max_trip_m: float = _spec(3000.0, lo=0.0, lo_open=True, doc="synthetic demand: longest trip (m)")
     activity_sigma: float = _spec(0.8, lo=0.0, doc="synthetic demand: spread of node activity (log)")

@@ -1,8 +1,10 @@
 """Parcel orders: release times and origin/destination nodes.
 
-Two sources:
+Three sources:
 
-- **Synthetic (default).** Releases follow a Poisson process of rate
+- **Zones (default, ``demand.model = "zones"``).** Orders between zone centroids drawn
+  by a gravity model: see :mod:`fleetwatch.sim.zones`.
+- **Dispersed (``demand.model = "dispersed"``).** Releases follow a Poisson process of rate
   ``demand.order_rate_per_s`` (exponential gaps, first order after the first gap).
   Each node gets an *activity* weight ``w = exp(σ z)`` where ``z`` is a seeded,
   spatially smooth Gaussian field (random Fourier features, squared-exponential
@@ -137,4 +139,9 @@ def make_orders(network: RoadNetwork, demand: DemandParams, rng: np.random.Gener
     """The run's orders: from ``demand.od_csv`` if set, else synthetic."""
     if demand.od_csv:
         return orders_from_csv(network, demand.od_csv, demand.n_parcels)
+    if demand.model == "zones":
+        from fleetwatch.sim.zones import zone_orders  # zones builds on this module's field
+
+        release, origin, destination, _ = zone_orders(network, demand, rng)
+        return Orders(release_s=release, origin=origin, destination=destination)
     return synthetic_orders(network, demand, rng)
