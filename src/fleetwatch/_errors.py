@@ -15,6 +15,7 @@ __all__ = [
     "NetworkError",
     "NetworkWarning",
     "PlanningError",
+    "RunFolderError",
 ]
 
 
@@ -32,6 +33,10 @@ class ConfigError(FleetwatchError):
 
 class PlanningError(FleetwatchError):
     """A planning instance is malformed."""
+
+
+class RunFolderError(FleetwatchError):
+    """A run folder is missing, incomplete, inconsistent or of an unknown format version."""
 
 
 class MissingExtraError(FleetwatchError):

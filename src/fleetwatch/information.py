@@ -34,12 +34,16 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
 
 from fleetwatch._errors import ConfigError
 from fleetwatch.network import RoadNetwork
+
+if TYPE_CHECKING:
+    from fleetwatch.params import Parameters
 
 __all__ = [
     "DEFAULT_BETA",
@@ -51,6 +55,7 @@ __all__ = [
     "beta_random_field",
     "beta_street_class",
     "beta_uniform",
+    "information_for",
 ]
 
 FloatArray = npt.NDArray[np.float64]
@@ -304,3 +309,25 @@ def beta_from_spec(
     if spec.startswith("csv:"):
         return beta_from_csv(network, spec[4:])
     raise ConfigError(f"unknown β source {spec!r}; use uniform, street_class, random or csv:PATH")
+
+
+def information_for(network: RoadNetwork, params: Parameters) -> InformationModel:
+    """The information model of a run: β, ω and R^max from ``params.information``.
+
+    The simulator and the run-folder reader both call this, so a run folder rebuilds
+    exactly the model its run used.
+
+    Parameters
+    ----------
+    network
+        The run's road network.
+    params
+        The run's parameters (``information`` section and ``seed``).
+
+    Returns
+    -------
+    InformationModel
+    """
+    ip = params.information
+    beta = beta_from_spec(network, ip.beta, base=ip.beta_base, seed=params.seed)
+    return InformationModel.from_network(network, beta, saturation_s=ip.saturation_s)

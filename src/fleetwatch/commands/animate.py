@@ -50,8 +50,8 @@ def _run(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    from fleetwatch.runfolder.read import load_run
     from fleetwatch.viz.animate import animate_run
-    from fleetwatch.viz.runfolder import load_run
 
     run = load_run(args.run_dir)
     sr = run.strategy(args.strategy)

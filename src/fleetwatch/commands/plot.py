@@ -55,8 +55,8 @@ def _run(args: argparse.Namespace) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
+    from fleetwatch.runfolder.read import load_run
     from fleetwatch.viz.figures import write_figures
-    from fleetwatch.viz.runfolder import load_run
 
     run = load_run(args.run_dir)
     out = Path(args.out) if args.out else Path(args.run_dir) / "figures"

@@ -36,8 +36,8 @@ def register(subparsers: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
+    from fleetwatch.runfolder.read import load_run
     from fleetwatch.viz.replay import write_replay
-    from fleetwatch.viz.runfolder import load_run
 
     run = load_run(args.run_dir)
     if args.strategy:

@@ -30,35 +30,11 @@ import pandas as pd
 
 from fleetwatch.experiments.stats import paired_comparisons, point_columns, summarize
 from fleetwatch.experiments.store import METRICS, TABLE1_METRICS, load_results
+from fleetwatch.runfolder.schema import METRIC_LABELS, display_name, in_table_order
+from fleetwatch.runfolder.table import latex_rows, markdown_rows, tex_escape
 
-__all__ = ["METRIC_LABELS", "TABLE_ORDER", "ReportFiles", "build_report", "latex_table", "markdown_table"]
+__all__ = ["ReportFiles", "build_report", "latex_table", "markdown_table"]
 
-TABLE_ORDER = ("shortest", "distributed", "centralized", "decentralized")
-"""Row order of the paper's Table I."""
-
-METRIC_LABELS: dict[str, str] = {
-    "total_info_gain": "Total info gain",
-    "coverage_pct": "Spatial coverage (%)",
-    "aoi_pct": "Avg. AoI (%)",
-    "delivery_delay_pct": "Avg. delivery delay (%)",
-    "planner_calls": "Total planner calls",
-    "cpu_s_per_call": "Avg. CPU time (s)",
-    "parcels_delivered": "Parcels delivered",
-    "horizon_s": "Horizon (s)",
-    "horizon_cap_hit": "Horizon cap hit",
-    "largest_cluster": "Largest cluster",
-    "min_battery_pct": "Min. battery (%)",
-    "budget_overruns": "Budget overruns",
-    "wall_s": "Wall time (s)",
-}
-"""Column headings (the paper's Table I wording for its six metrics)."""
-
-_NAMES = {
-    "shortest": "Shortest",
-    "distributed": "Distributed",
-    "centralized": "Centralized",
-    "decentralized": "Decentralized (proposed)",
-}
 # Decimals per metric in the tables.
 _DECIMALS = {"total_info_gain": 0, "planner_calls": 1, "cpu_s_per_call": 3, "parcels_delivered": 1}
 
@@ -110,8 +86,7 @@ def _points(summary: pd.DataFrame, keys: Sequence[str]) -> list[dict[str, Any]]:
 
 
 def _strategies(summary: pd.DataFrame) -> list[str]:
-    present = list(dict.fromkeys(summary["strategy"]))
-    return [s for s in TABLE_ORDER if s in present] + [s for s in present if s not in TABLE_ORDER]
+    return in_table_order(summary["strategy"])
 
 
 def _point_title(point: Mapping[str, Any]) -> str:
@@ -138,14 +113,9 @@ def markdown_table(
         A Markdown table, one row per strategy, cells ``mean ± half-width``.
     """
     sel = _rows_of_point(summary, point)
-    head = ["Method", "n", *(METRIC_LABELS.get(m, m) for m in metrics)]
-    lines = ["| " + " | ".join(head) + " |", "|" + "|".join(["---", "--:"] + ["--:"] * len(metrics)) + "|"]
-    for s, n, cells in _table_rows(sel, metrics, missing="–", pm=" ± "):
-        name = _NAMES.get(s, s)
-        if s == "decentralized":
-            name = f"**{name}**"
-        lines.append("| " + " | ".join([name, str(n), *cells]) + " |")
-    return "\n".join(lines) + "\n"
+    head = ["n", *(METRIC_LABELS.get(m, m) for m in metrics)]
+    rows = {s: [str(n), *cells] for s, n, cells in _table_rows(sel, metrics, missing="–", pm=" ± ")}
+    return markdown_rows(head, rows)
 
 
 def _table_rows(
@@ -166,22 +136,6 @@ def _table_rows(
             cells.append(f"{mean}{pm}{half}" if half else mean)
         rows.append((s, n, cells))
     return rows
-
-
-def _tex_escape(text: str) -> str:
-    # Backslashes first, through a placeholder, so their braces are not escaped again.
-    text = text.replace("\\", "\0")
-    for a, b in (
-        ("&", r"\&"),
-        ("%", r"\%"),
-        ("_", r"\_"),
-        ("#", r"\#"),
-        ("$", r"\$"),
-        ("{", r"\{"),
-        ("}", r"\}"),
-    ):
-        text = text.replace(a, b)
-    return text.replace("\0", r"\textbackslash{}")
 
 
 def latex_table(
@@ -215,26 +169,10 @@ def latex_table(
         "interval half-width over $n$ seeds"
     )
     if point:
-        caption += " (" + _tex_escape(_point_title(point)) + ")"
-    heads = " & ".join(f"\\textbf{{{_tex_escape(METRIC_LABELS.get(m, m))}}}" for m in metrics)
-    out = [
-        "\\begin{table*}[!htbp]",
-        "    \\centering",
-        f"    \\caption{{{caption}}}",
-        f"    \\label{{{label}}}",
-        "    \\setlength{\\tabcolsep}{3pt}",
-        "    \\begin{tabular}{l" + "c" * (len(metrics) + 1) + "}",
-        "        \\toprule",
-        f"        \\textbf{{Method}} & $n$ & {heads} \\\\",
-        "        \\midrule",
-    ]
-    for s, n, cells in _table_rows(sel, metrics, missing="-", pm=" $\\pm$ "):
-        name = _tex_escape(_NAMES.get(s, s))
-        if s == "decentralized":
-            name = f"\\textbf{{{name}}}"
-        out.append("        " + " & ".join([name, str(n), *cells]) + " \\\\")
-    out += ["        \\bottomrule", "    \\end{tabular}", "\\end{table*}"]
-    return "\n".join(out) + "\n"
+        caption += " (" + tex_escape(_point_title(point)) + ")"
+    head = ["$n$", *(tex_escape(METRIC_LABELS.get(m, m)) for m in metrics)]
+    rows = {s: [str(n), *cells] for s, n, cells in _table_rows(sel, metrics, missing="-", pm=" $\\pm$ ")}
+    return latex_rows(head, rows, caption=caption, label=label)
 
 
 def _p(v: float) -> str:
@@ -253,7 +191,7 @@ def _comparisons_md(comp: pd.DataFrame, keys: Sequence[str], confidence: float) 
         gvals = gkey if isinstance(gkey, tuple) else (gkey,)
         point = dict(zip(keys, gvals[: len(keys)], strict=True))
         a, b = gvals[len(keys)], gvals[len(keys) + 1]
-        title = f"{_NAMES.get(a, a)} − {_NAMES.get(b, b)}"
+        title = f"{display_name(a)} − {display_name(b)}"
         if point:
             title += f" ({_point_title(point)})"
         out.append(f"#### {title}\n")
@@ -326,7 +264,7 @@ def _plot_vs_param(
         gvals = gkey if isinstance(gkey, tuple) else (gkey,)
         strategy = str(gvals[-1])
         ls, mk = styles[combos.setdefault(tuple(gvals[:-1]), len(combos)) % len(styles)]
-        label = _NAMES.get(strategy, strategy)
+        label = display_name(strategy)
         if others:
             label += " (" + ", ".join(f"{k}={v}" for k, v in zip(others, gvals[:-1], strict=True)) + ")"
         g = g.assign(_x=g[param].map(pos)).sort_values("_x")
@@ -368,9 +306,7 @@ def _plot_strategies(summary: pd.DataFrame, metrics: Sequence[str], path: Path, 
             capsize=4,
             color=[_color(s) or "grey" for s in strategies],
         )
-        ax.set_xticks(
-            range(len(strategies)), [_NAMES.get(s, s).split(" ")[0] for s in strategies], fontsize=8
-        )
+        ax.set_xticks(range(len(strategies)), [display_name(s).split(" ")[0] for s in strategies], fontsize=8)
         ax.set_title(METRIC_LABELS.get(m, m), fontsize=9)
         ax.grid(axis="y", alpha=0.3)
     for ax in axes[len(metrics) :]:

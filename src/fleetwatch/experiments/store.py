@@ -43,6 +43,7 @@ import pyarrow.parquet as pq
 
 from fleetwatch._errors import FleetwatchError
 from fleetwatch.experiments.sweepfile import RunSpec, flatten
+from fleetwatch.runfolder.schema import ALL_METRIC_KEYS, TABLE1_KEYS, TIMING_KEYS
 
 __all__ = [
     "METRICS",
@@ -61,30 +62,13 @@ __all__ = [
 RUNS_DIR = "runs"
 """Sub-folder of a sweep's output folder that holds one Parquet file per run."""
 
-TABLE1_METRICS = (
-    "total_info_gain",
-    "coverage_pct",
-    "aoi_pct",
-    "delivery_delay_pct",
-    "planner_calls",
-    "cpu_s_per_call",
-)
+TABLE1_METRICS = TABLE1_KEYS
 """The six metrics of the paper's Table I, in its column order."""
 
-METRICS = (
-    *TABLE1_METRICS,
-    "parcels_delivered",
-    "horizon_s",
-    "horizon_cap_hit",
-    "largest_cluster",
-    "min_battery_pct",
-    "budget_overruns",
-    "invariant_violations",
-    "wall_s",
-)
+METRICS = (*TABLE1_KEYS, *(k for k in ALL_METRIC_KEYS if k not in TABLE1_KEYS and k != "fallbacks"))
 """Numeric metrics stored as float64 columns (NaN if the run did not finish)."""
 
-TIMING_METRICS = ("cpu_s_per_call", "wall_s", "run_wall_s")
+TIMING_METRICS = (*TIMING_KEYS, "run_wall_s")
 """Columns that measure time on the machine: they differ between identical runs."""
 
 STATUSES = ("ok", "failed", "crashed")

@@ -24,8 +24,9 @@ from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES, Parameters
 from fleetwatch.planner.result import PlannerOptions
-from fleetwatch.sim.metrics import RECOMPUTED_KEYS, recompute_metrics
-from fleetwatch.sim.outputs import write_run, write_strategy
+from fleetwatch.runfolder.recompute import RECOMPUTED_KEYS, recompute_metrics
+from fleetwatch.runfolder.table import format_markdown, format_text
+from fleetwatch.runfolder.write import write_run, write_strategy
 from fleetwatch.sim.simulator import (
     SimulationInvariantError,
     StrategyResult,
@@ -34,7 +35,6 @@ from fleetwatch.sim.simulator import (
     simulate,
 )
 from fleetwatch.sim.strategies import check_strategy
-from fleetwatch.sim.table import format_markdown, format_text
 
 __all__ = [
     "RECOMPUTED_KEYS",

@@ -24,7 +24,8 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch.information import InformationModel, beta_from_spec
+from fleetwatch.information import InformationModel
+from fleetwatch.information import information_for as build_information
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
 from fleetwatch.planner import shortest_routes
@@ -79,7 +80,7 @@ class StrategyResult:
     tables
         Logs as column dictionaries: ``trajectory``, ``events``, ``planner_calls``,
         ``plans``, ``parcels``, ``drones`` (written to Parquet by
-        :func:`fleetwatch.sim.outputs.write_strategy`).
+        :func:`fleetwatch.runfolder.write_strategy`).
     stations
         Charging-station nodes (internal indices).
     violations
@@ -98,13 +99,6 @@ def load_run_network(spec: str) -> RoadNetwork:
     from fleetwatch.io import load_network
 
     return load_network(spec)
-
-
-def build_information(network: RoadNetwork, params: Parameters) -> InformationModel:
-    """β, ω and R^max of a run, as the run-folder contract rebuilds them."""
-    ip = params.information
-    beta = beta_from_spec(network, ip.beta, base=ip.beta_base, seed=params.seed)
-    return InformationModel.from_network(network, beta, saturation_s=ip.saturation_s)
 
 
 def simulate(

@@ -21,9 +21,10 @@ from matplotlib.colors import to_rgba
 from matplotlib.figure import Figure
 
 from fleetwatch._errors import ConfigError, MissingExtraError
+from fleetwatch.runfolder.read import RunFolder, StrategyRun
 from fleetwatch.viz._draw import map_axes, network_collection, new_figure, origin, segment_lines
 from fleetwatch.viz.palette import HIGHLIGHT, LEG_COLORS, NETWORK, OKABE_ITO, STATION
-from fleetwatch.viz.runfolder import RunFolder, StrategyRun
+from fleetwatch.viz.states import DroneTracks
 
 __all__ = ["HIGHLIGHT_S", "FleetAnimation", "animate_run", "frame_times"]
 
@@ -62,6 +63,7 @@ class FleetAnimation:
     def __init__(self, run: RunFolder, strategy: str | None = None, *, width_in: float = 7.0) -> None:
         self.run = run
         self.sr: StrategyRun = run.strategy(strategy)
+        self.tracks = DroneTracks(self.sr)
         net = run.network
         self.net = net
         self.o = origin(net)
@@ -148,7 +150,7 @@ class FleetAnimation:
 
     def update(self, t: float) -> None:
         """Move every artist to time ``t`` (seconds)."""
-        states = self.sr.state_at(t, self.net.xy)
+        states = self.tracks.state_at(t, self.net.xy)
         pos = states.xy - self.o
         self.drones.set_offsets(pos)
         self.drones.set_facecolor([LEG_COLORS.get(str(s), LEG_COLORS["idle"]) for s in states.state])

@@ -8,9 +8,9 @@ import numpy as np
 from matplotlib.colors import BoundaryNorm, Normalize
 from matplotlib.figure import Figure
 
+from fleetwatch.runfolder.read import RunFolder
 from fleetwatch.viz._draw import map_axes, network_collection, new_figure
 from fleetwatch.viz.palette import AGE_CMAP, COVERAGE_CMAP, NETWORK
-from fleetwatch.viz.runfolder import RunFolder
 
 __all__ = ["age_at_end", "plot_aoi", "plot_coverage"]
 

@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from fleetwatch._errors import ConfigError, FleetwatchWarning
+from fleetwatch._errors import ConfigError, FleetwatchWarning, RunFolderError
+from fleetwatch.runfolder.read import RunFolder
 from fleetwatch.viz.coverage import plot_aoi, plot_coverage
 from fleetwatch.viz.info_gain import plot_info_gain
-from fleetwatch.viz.runfolder import RunFolder, RunFolderError
 from fleetwatch.viz.snapshot import plot_snapshot
 from fleetwatch.viz.spacetime import choose_call, plot_spacetime
 from fleetwatch.viz.summary import plot_summary

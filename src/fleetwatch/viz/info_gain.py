@@ -6,9 +6,9 @@ from collections.abc import Sequence
 
 from matplotlib.figure import Figure
 
+from fleetwatch.runfolder.read import RunFolder
 from fleetwatch.viz._draw import new_figure
 from fleetwatch.viz.palette import strategy_color
-from fleetwatch.viz.runfolder import RunFolder
 
 __all__ = ["plot_info_gain"]
 

@@ -19,7 +19,7 @@ metres), ``getInfoGain()``, ``strategies()``, ``setStrategy(name)``, ``play()``,
 ``pause()``, ``isPlaying()``, ``setSpeed(x)``, ``setToggle(name, on)``,
 ``hover(drone)`` (returns the tooltip text), ``screenPosition(drone)`` (CSS pixels in
 the canvas) and ``horizon()``. Positions follow the
-rules of :meth:`fleetwatch.viz.runfolder.StrategyRun.state_at`.
+rules of :meth:`fleetwatch.viz.states.DroneTracks.state_at`.
 """
 
 from __future__ import annotations
@@ -32,6 +32,8 @@ from typing import Any
 import numpy as np
 
 from fleetwatch import __version__
+from fleetwatch.runfolder.read import RunFolder, StrategyRun
+from fleetwatch.runfolder.schema import LEGS
 from fleetwatch.viz.palette import (
     DESTINATION,
     HIGHLIGHT,
@@ -42,7 +44,6 @@ from fleetwatch.viz.palette import (
     STATION,
     strategy_color,
 )
-from fleetwatch.viz.runfolder import LEGS, RunFolder, StrategyRun
 
 __all__ = ["replay_data", "replay_html", "write_replay"]
 
@@ -298,7 +299,7 @@ _TEMPLATE = r"""<!DOCTYPE html>
     return a - 1;
   }
 
-  // Mirrors StrategyRun.state_at in fleetwatch/viz/runfolder.py.
+  // Mirrors DroneTracks.state_at in fleetwatch/viz/states.py.
   function stateAt(R, t) {
     const S = R.S, out = [];
     for (const dr of R.drones) {

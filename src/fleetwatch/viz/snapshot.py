@@ -9,9 +9,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
+from fleetwatch.runfolder.read import RunFolder, StrategyRun
+from fleetwatch.runfolder.schema import LEGS
 from fleetwatch.viz._draw import map_axes, network_collection, new_figure, origin
 from fleetwatch.viz.palette import DESTINATION, HIGHLIGHT, LEG_COLORS, ORIGIN, STATION
-from fleetwatch.viz.runfolder import LEGS, RunFolder, StrategyRun
+from fleetwatch.viz.states import state_at
 
 __all__ = ["current_leg_rows", "plot_snapshot"]
 
@@ -72,7 +74,7 @@ def plot_snapshot(run: RunFolder, strategy: str | None = None, t: float | None =
     fig = new_figure(8.6, 6.0)
     ax = fig.add_subplot()
     ax.add_collection(network_collection(net, linewidths=0.5))
-    states = sr.state_at(t, net.xy)
+    states = state_at(sr, t, net.xy)
     pos = states.xy - o
     tr = sr.trajectory
     # Current legs, one collection per kind.

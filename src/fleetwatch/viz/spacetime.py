@@ -9,9 +9,10 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
+from fleetwatch._errors import RunFolderError
+from fleetwatch.runfolder.read import RunFolder, StrategyRun
 from fleetwatch.viz._draw import new_figure, origin
 from fleetwatch.viz.palette import HIGHLIGHT, NETWORK, OKABE_ITO
-from fleetwatch.viz.runfolder import RunFolder, RunFolderError, StrategyRun
 
 __all__ = ["choose_call", "plot_spacetime"]
 

@@ -8,21 +8,15 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
+from fleetwatch.runfolder.read import RunFolder
+from fleetwatch.runfolder.schema import METRIC_LABELS, TABLE1_KEYS
 from fleetwatch.viz._draw import new_figure
 from fleetwatch.viz.palette import strategy_color
-from fleetwatch.viz.runfolder import RunFolder
 
 __all__ = ["TABLE_METRICS", "plot_summary"]
 
-TABLE_METRICS: tuple[tuple[str, str], ...] = (
-    ("total_info_gain", "total info gain (units)"),
-    ("coverage_pct", "spatial coverage (%)"),
-    ("aoi_pct", "avg. age of information (%)"),
-    ("delivery_delay_pct", "avg. delivery delay (%)"),
-    ("planner_calls", "planner calls"),
-    ("cpu_s_per_call", "avg. CPU time per call (s)"),
-)
-"""The six metrics of the paper's Table I: key in ``metrics.json`` and axis label."""
+TABLE_METRICS: tuple[tuple[str, str], ...] = tuple((k, METRIC_LABELS[k]) for k in TABLE1_KEYS)
+"""The six metrics of the paper's Table I: key and axis label."""
 
 
 def _metric(metrics: dict[str, Any], key: str) -> float:
@@ -41,7 +35,7 @@ def _label(v: float) -> str:
 def plot_summary(run: RunFolder, strategies: Sequence[str] | None = None) -> Figure:
     """Draw one bar chart per Table I metric, one bar per strategy.
 
-    Values come from each strategy's ``metrics.json``; a metric a strategy lacks is
+    Values come from each strategy's ``metrics.json`` and ``timing.json``; a metric a strategy lacks is
     drawn as a missing bar (labelled ``n/a``).
 
     Parameters
@@ -62,7 +56,7 @@ def plot_summary(run: RunFolder, strategies: Sequence[str] | None = None) -> Fig
     colors = [strategy_color(n, k) for k, n in enumerate(names)]
     x = np.arange(len(names))
     for ax, (key, label) in zip(axes.ravel(), TABLE_METRICS, strict=True):
-        vals = np.array([_metric(run.strategy(n).metrics, key) for n in names])
+        vals = np.array([_metric(run.strategy(n).all_metrics, key) for n in names])
         bars = ax.bar(
             x, np.nan_to_num(vals), color=colors, edgecolor="black", linewidth=0.5, gid=f"bars-{key}"
         )

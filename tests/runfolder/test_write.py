@@ -1,4 +1,4 @@
-"""Run folders, metrics recomputed from the logs, Table I, the `fleetwatch run` command."""
+"""Run folders written by the simulator: layout, schemas, Table I, the `fleetwatch run` command."""
 
 from __future__ import annotations
 
@@ -13,12 +13,15 @@ from fleetwatch import Parameters
 from fleetwatch.cli import main
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES
-from fleetwatch.sim import RECOMPUTED_KEYS, recompute_metrics, run
-from fleetwatch.sim.outputs import METRIC_KEYS, SCHEMAS, read_table
+from fleetwatch.runfolder import RECOMPUTED_KEYS, recompute_metrics
+from fleetwatch.runfolder.read import read_frame
+from fleetwatch.runfolder.schema import FORMAT_VERSION, METRIC_KEYS, TABLES, TIMING_FIELDS, pyarrow_schema
+from fleetwatch.sim import run
 
 FILES = (
     "metrics.json",
     "metrics.csv",
+    "timing.json",
     "trajectory.parquet",
     "events.parquet",
     "planner_calls.parquet",
@@ -49,18 +52,21 @@ def small_run(tmp_path_factory: pytest.TempPathFactory, grid6: RoadNetwork) -> t
 def test_run_folder_layout(small_run: tuple[Path, object]) -> None:
     """The folder holds config, summary, table, stations and every per-strategy file."""
     out, _ = small_run
-    for name in ("config.toml", "summary.json", "table.md", "stations.json"):
+    for name in ("runfolder.json", "config.toml", "summary.json", "table.md", "stations.json"):
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["strategies"] == list(STRATEGIES)
     assert set(summary["table"]["shortest"]) == set(METRIC_KEYS)
     assert json.loads((out / "stations.json").read_text())["nodes"]
+    assert json.loads((out / "runfolder.json").read_text()) == {"format_version": FORMAT_VERSION}
     assert Parameters.from_toml(out / "config.toml").simulation.strategies == list(STRATEGIES)
     for s in STRATEGIES:
         for name in FILES:
             assert (out / s / name).is_file(), (s, name)
-        for name, schema in SCHEMAS.items():
+        for name in TABLES:
+            schema = pyarrow_schema(name)
             assert pq.read_schema(out / s / f"{name}.parquet").equals(schema, check_metadata=False)
+        assert tuple(json.loads((out / s / "timing.json").read_text())) == TIMING_FIELDS
     traj = pq.read_table(out / "decentralized" / "trajectory.parquet").to_pydict()
     assert traj["t_end_s"] == sorted(traj["t_end_s"])  # time order
     assert set(traj["leg"]) <= {"pickup", "deliver", "charge"}
@@ -73,6 +79,7 @@ def test_metrics_recomputed_from_logs_equal_reported(
     """Every metric recomputed from the saved logs and config equals the reported one."""
     out, result = small_run
     reported = json.loads((out / strategy / "metrics.json").read_text())
+    reported |= json.loads((out / strategy / "timing.json").read_text())
     again = recompute_metrics(out / strategy, network=grid6)
     assert set(again) == set(RECOMPUTED_KEYS)
     for key in RECOMPUTED_KEYS:
@@ -80,7 +87,8 @@ def test_metrics_recomputed_from_logs_equal_reported(
             assert again[key] == pytest.approx(reported[key], rel=1e-9, abs=1e-9), key
         else:
             assert again[key] == reported[key], key
-    assert reported == {k: result.metrics[strategy][k] for k in METRIC_KEYS}  # type: ignore[attr-defined]
+    saved = json.loads((out / strategy / "metrics.json").read_text())
+    assert saved == {k: result.metrics[strategy][k] for k in METRIC_KEYS}  # type: ignore[attr-defined]
 
 
 def test_table_text_and_markdown(small_run: tuple[Path, object]) -> None:
@@ -92,6 +100,8 @@ def test_table_text_and_markdown(small_run: tuple[Path, object]) -> None:
     assert row.split()[-2:] == ["-", "-"]
     md = (out / "table.md").read_text()
     assert md.count("| Centralized |") == 2  # Table I and the run facts
+    methods = [line.split()[0] for line in text.splitlines()[3:7]]
+    assert methods == ["Shortest", "Distributed", "Centralized", "Decentralized"]  # the paper's order
 
 
 def test_cli_run_writes_folder_and_prints_table(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -147,7 +157,7 @@ def test_logs_satisfy_the_invariants(
     never runs backwards, batteries stay ≥ 0, each parcel is picked up and delivered
     exactly once, within (1+α) × its shortest time."""
     out, _ = small_run
-    traj = read_table(out / strategy, "trajectory")
+    traj = read_frame(out / strategy / "trajectory.parquet", "trajectory")
     for k in np.unique(traj["drone"]):
         mine = traj["drone"] == k
         frm, to = traj["from_node"][mine], traj["to_node"][mine]
@@ -156,9 +166,9 @@ def test_logs_satisfy_the_invariants(
     arcs = grid6.arcs_between(traj["from_node"], traj["to_node"])
     assert (arcs >= 0).all() and (arcs // 2 == traj["segment"]).all()
     assert (traj["t_end_s"] > traj["t_start_s"]).all() and (traj["battery_pct"] >= 0).all()
-    ev = read_table(out / strategy, "events")
+    ev = read_frame(out / strategy / "events.parquet", "events")
     assert (np.diff(ev["time_s"]) >= 0).all()
-    parcels = read_table(out / strategy, "parcels")
+    parcels = read_frame(out / strategy / "parcels.parquet", "parcels")
     for kind in ("order", "pickup", "delivery"):
         assert sorted(ev["parcel"][ev["kind"] == kind].tolist()) == parcels["parcel"].tolist(), kind
     assert (parcels["flown_s"] <= 1.3 * parcels["shortest_s"] + 1e-6).all()

@@ -1,18 +1,9 @@
 """Read a run folder (``fleetwatch run --out RUN_DIR``) into typed column frames.
 
-Everything the figures, the animation and the replay page show comes from here; nothing
-is simulated again. The folder layout is documented in ``docs/figures.md`` and written
-by :mod:`fleetwatch.sim`:
-
-- ``config.toml``, ``summary.json``, ``stations.json`` at the top;
-- one folder per strategy with ``trajectory.parquet`` (one row per arc traversal),
-  ``events.parquet``, ``planner_calls.parquet``, ``plans.parquet``, ``parcels.parquet``,
-  ``drones.parquet`` and ``metrics.json``.
-
-Positions are not stored: a drone flies the arc ``from_node → to_node`` at constant
-speed between ``t_start_s`` and ``t_end_s`` and waits (or charges) at its node between
-arcs. :meth:`StrategyRun.state_at` interpolates them, with battery and parcel; the
-replay page's JavaScript uses the same rules (``tests/viz`` checks they agree).
+Everything the figures, the animation, the replay page, the report and the recompute
+show comes from here; nothing is simulated again. The layout is
+:mod:`fleetwatch.runfolder.schema` (``docs/simulation.md``). Drone positions are not
+stored; :mod:`fleetwatch.viz.states` interpolates them from the trajectory.
 """
 
 from __future__ import annotations
@@ -27,84 +18,27 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch._errors import FleetwatchError
-from fleetwatch.information import InformationModel, beta_from_spec
+from fleetwatch._errors import RunFolderError
+from fleetwatch.information import InformationModel, information_for
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
+from fleetwatch.runfolder.schema import (
+    ALL_METRIC_KEYS,
+    CALL_TIMING_COLUMNS,
+    FORMAT_VERSION,
+    TABLES,
+    TIMING_KEYS,
+    Column,
+    in_table_order,
+)
 
-__all__ = [
-    "LEGS",
-    "SCHEMAS",
-    "STRATEGY_ORDER",
-    "DroneStates",
-    "Frame",
-    "RunFolder",
-    "RunFolderError",
-    "StrategyRun",
-    "load_run",
-]
+__all__ = ["Frame", "RunFolder", "StrategyRun", "folder_version", "load_run", "read_frame"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
-STRATEGY_ORDER = ("shortest", "distributed", "decentralized", "centralized")
-"""The paper's strategies, in the order of its Table I."""
-LEGS = ("pickup", "deliver", "charge")
-"""Trajectory legs: flying to a pickup, delivering, flying to a charger."""
-
-# Column kinds: "i" integer, "f" float, "s" string.
-SCHEMAS: dict[str, dict[str, str]] = {
-    "trajectory": {
-        "drone": "i",
-        "t_start_s": "f",
-        "t_end_s": "f",
-        "from_node": "i",
-        "to_node": "i",
-        "segment": "i",
-        "leg": "s",
-        "battery_pct": "f",
-        "parcel": "i",
-        "info_gain": "f",
-    },
-    "events": {"time_s": "f", "drone": "i", "kind": "s", "parcel": "i", "node": "i", "cluster": "s"},
-    "planner_calls": {
-        "call_id": "i",
-        "time_s": "f",
-        "trigger": "s",
-        "members": "s",
-        "k": "i",
-        "planner": "s",
-        "status": "s",
-        "objective": "f",
-        "objective_shortest": "f",
-        "gap": "f",
-        "cpu_s": "f",
-        "wall_s": "f",
-        "fallback_reason": "s",
-    },
-    "plans": {"call_id": "i", "drone": "i", "kind": "s", "seq": "i", "node": "i", "t_s": "f"},
-    "parcels": {
-        "parcel": "i",
-        "release_s": "f",
-        "origin": "i",
-        "destination": "i",
-        "drone": "i",
-        "pickup_s": "f",
-        "delivered_s": "f",
-        "shortest_s": "f",
-        "flown_s": "f",
-        "delay_pct": "f",
-    },
-    "drones": {"drone": "i", "start_node": "i", "start_battery_pct": "f"},
-}
-"""Required columns of every parquet table of a strategy folder, with their kinds."""
-
 # Tables a figure can do without (an old or partial run): read as empty frames.
-_OPTIONAL = frozenset({"events", "planner_calls", "plans", "parcels"})
-
-
-class RunFolderError(FleetwatchError):
-    """A run folder is missing, incomplete or inconsistent."""
+_OPTIONAL = frozenset({"events", "planner_calls", "plans", "parcels", "drones"})
 
 
 @dataclass(frozen=True)
@@ -131,45 +65,40 @@ class Frame:
         return Frame({k: v[idx] for k, v in self.columns.items()})
 
     @classmethod
-    def empty(cls, schema: Mapping[str, str]) -> Frame:
-        """Return a frame with the columns of ``schema`` and no rows."""
-        dt = {"i": np.int64, "f": np.float64, "s": np.str_}
-        return cls({k: np.empty(0, dtype=dt[kind]) for k, kind in schema.items()})
+    def empty(cls, table: str) -> Frame:
+        """Return a frame with the columns of log ``table`` and no rows."""
+        return cls({c.name: np.empty(0, dtype=_DTYPES[c.kind]) for c in TABLES[table]})
 
 
-@dataclass(frozen=True)
-class DroneStates:
-    """Where every drone is at one instant, and what it is doing.
+_DTYPES: dict[str, Any] = {"i": np.int64, "f": np.float64, "s": np.str_}
 
-    Attributes
+
+def read_frame(path: str | Path, table: str, *, extra: tuple[str, ...] = ()) -> Frame:
+    """Read one Parquet log of a strategy folder, typed as :data:`~fleetwatch.runfolder.schema.TABLES` says.
+
+    Parameters
     ----------
-    time_s
-        The instant.
-    drone
-        Drone ids.
-    xy
-        ``(n, 2)`` positions in network metres.
-    state
-        ``pickup``, ``deliver``, ``charge`` (flying that leg), ``charging`` (at a
-        station) or ``idle`` (waiting at a node).
-    battery_pct
-        Battery charge, linear between the values logged at arc ends.
-    parcel
-        Parcel carried or about to be carried (``-1`` if none).
-    node
-        Node the drone is at, or the node it flies towards.
+    path
+        The ``.parquet`` file.
+    table
+        Its table name (a key of ``TABLES``).
+    extra
+        Further float columns to read when present (version 1 timing columns).
+
+    Returns
+    -------
+    Frame
+
+    Raises
+    ------
+    RunFolderError
+        The file is unreadable or lacks a column.
     """
-
-    time_s: float
-    drone: IntArray
-    xy: FloatArray
-    state: npt.NDArray[np.str_]
-    battery_pct: FloatArray
-    parcel: IntArray
-    node: IntArray
+    p = Path(path)
+    return _read_parquet(p, TABLES[table], f"strategy {p.parent.name}", extra)
 
 
-def _read_parquet(path: Path, schema: Mapping[str, str], where: str) -> Frame:
+def _read_parquet(path: Path, schema: tuple[Column, ...], where: str, extra: tuple[str, ...] = ()) -> Frame:
     import pyarrow.parquet as pq
 
     try:
@@ -178,14 +107,15 @@ def _read_parquet(path: Path, schema: Mapping[str, str], where: str) -> Frame:
         raise RunFolderError(
             f"{path} is not a readable parquet file ({exc}); run the simulation again"
         ) from None
-    missing = [c for c in schema if c not in table.column_names]
+    missing = [c.name for c in schema if c.name not in table.column_names]
     if missing:
         raise RunFolderError(
             f"{path} lacks column(s) {', '.join(missing)}; it was not written by this "
             f"fleetwatch version — run `fleetwatch run` again ({where})"
         )
     cols: dict[str, npt.NDArray[Any]] = {}
-    for name, kind in schema.items():
+    kinds = [(c.name, c.kind) for c in schema] + [(x, "f") for x in extra if x in table.column_names]
+    for name, kind in kinds:
         raw = table.column(name).to_numpy(zero_copy_only=False)
         if kind == "i":
             cols[name] = np.asarray(raw, dtype=np.int64)
@@ -205,9 +135,12 @@ class StrategyRun:
     name
         Strategy name (the folder's name).
     trajectory, events, planner_calls, plans, parcels, drones
-        The tables (see :data:`SCHEMAS`); ``trajectory`` is sorted by drone then time.
+        The tables (see :data:`~fleetwatch.runfolder.schema.TABLES`); ``trajectory`` is
+        sorted by drone then time.
     metrics
         ``metrics.json`` as a dictionary.
+    timing
+        ``timing.json`` as a dictionary (``{}`` when absent).
     consumption_pct_per_min
         Battery use while flying, to estimate the charge at the start of an arc.
     """
@@ -220,8 +153,14 @@ class StrategyRun:
     parcels: Frame
     drones: Frame
     metrics: dict[str, Any]
-    consumption_pct_per_min: float = 1.68
-    _index: dict[str, Any] = field(default_factory=dict, repr=False)
+    consumption_pct_per_min: float
+    timing: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def all_metrics(self) -> dict[str, Any]:
+        """``metrics`` and the timing metrics in one dictionary (Table I's six included)."""
+        both = {**self.metrics, **{k: self.timing[k] for k in TIMING_KEYS if k in self.timing}}
+        return {k: both[k] for k in ALL_METRIC_KEYS if k in both} | both
 
     # ------------------------------------------------------------------ time
     @property
@@ -281,108 +220,6 @@ class StrategyRun:
             return np.sort(self.drones["drone"])
         return np.unique(self.trajectory["drone"])
 
-    def _drone_index(self) -> dict[int, Any]:
-        if "drones" in self._index:
-            return self._index["drones"]
-        tr = self.trajectory
-        start = {
-            int(d): (int(n), float(b))
-            for d, n, b in zip(
-                self.drones["drone"], self.drones["start_node"], self.drones["start_battery_pct"], strict=True
-            )
-        }
-        ev = self.events
-        out: dict[int, Any] = {}
-        for d in self.drone_ids:
-            d = int(d)
-            rows = np.flatnonzero(tr["drone"] == d)
-            rows = rows[np.argsort(tr["t_start_s"][rows], kind="stable")]
-            ts = tr["t_start_s"][rows]
-            te = tr["t_end_s"][rows]
-            b1 = tr["battery_pct"][rows]
-            b0 = np.minimum(b1 + self.consumption_pct_per_min * (te - ts) / 60.0, 100.0)
-            mine = ev["drone"] == d
-            cs = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_start")])
-            ce = np.sort(ev["time_s"][mine & (ev["kind"] == "charge_end")])
-            node0, bat0 = start.get(d, (int(tr["from_node"][rows[0]]) if rows.size else -1, 100.0))
-            out[d] = {
-                "rows": rows,
-                "ts": ts,
-                "te": te,
-                "b0": b0,
-                "b1": b1,
-                "cs": cs,
-                "ce": ce,
-                "node0": node0,
-                "bat0": bat0,
-            }
-        self._index["drones"] = out
-        return out
-
-    def state_at(self, t: float, xy: FloatArray) -> DroneStates:
-        """Interpolate every drone's position, state, battery and parcel at time ``t``.
-
-        Parameters
-        ----------
-        t
-            Time in seconds from the start of the run.
-        xy
-            Node coordinates of the run's network (``RoadNetwork.xy``).
-
-        Returns
-        -------
-        DroneStates
-            One entry per drone, in :attr:`drone_ids` order.
-        """
-        tr = self.trajectory
-        idx = self._drone_index()
-        ids = self.drone_ids
-        n = ids.shape[0]
-        pos = np.zeros((n, 2))
-        state = np.full(n, "idle", dtype="<U8")
-        bat = np.zeros(n)
-        parcel = np.full(n, -1, dtype=np.int64)
-        node = np.full(n, -1, dtype=np.int64)
-        for k, d in enumerate(ids):
-            info = idx[int(d)]
-            rows, ts, te = info["rows"], info["ts"], info["te"]
-            i = int(np.searchsorted(ts, t, side="right")) - 1
-            if i < 0:  # before its first arc: at the start node
-                node[k] = info["node0"]
-                pos[k] = xy[info["node0"]] if info["node0"] >= 0 else np.nan
-                bat[k] = info["bat0"]
-                if rows.size and tr["leg"][rows[0]] == "deliver":
-                    parcel[k] = tr["parcel"][rows[0]]
-                continue
-            r = rows[i]
-            a, b = int(tr["from_node"][r]), int(tr["to_node"][r])
-            if t < te[i]:  # flying the arc
-                dur = te[i] - ts[i]
-                f = (t - ts[i]) / dur if dur > 0 else 1.0
-                pos[k] = xy[a] + f * (xy[b] - xy[a])
-                state[k] = tr["leg"][r]
-                bat[k] = info["b0"][i] + f * (info["b1"][i] - info["b0"][i])
-                parcel[k] = tr["parcel"][r]
-                node[k] = b
-                continue
-            pos[k] = xy[b]
-            node[k] = b
-            bat[k] = info["b1"][i]
-            nxt = i + 1 if i + 1 < rows.size else -1
-            cs, ce = info["cs"], info["ce"]
-            j = int(np.searchsorted(cs, t, side="right")) - 1
-            if j >= 0 and cs[j] >= te[i] and (j >= ce.size or t < ce[j]):
-                state[k] = "charging"
-                # Charge linearly from the arrival charge to the next departure's.
-                end = ce[j] if j < ce.size else np.inf
-                target = info["b0"][nxt] if nxt >= 0 else 100.0
-                if np.isfinite(end) and end > cs[j]:
-                    g = min(max((t - cs[j]) / (end - cs[j]), 0.0), 1.0)
-                    bat[k] = info["b1"][i] + g * (target - info["b1"][i])
-            if nxt >= 0 and tr["leg"][rows[nxt]] == "deliver":
-                parcel[k] = tr["parcel"][rows[nxt]]
-        return DroneStates(float(t), ids.astype(np.int64), pos, state, bat, parcel, node)
-
 
 @dataclass(frozen=True, eq=False)
 class RunFolder:
@@ -436,9 +273,7 @@ class RunFolder:
     @cached_property
     def information(self) -> InformationModel:
         """β, ω and R^max of the run (from ``config.toml``)."""
-        info = self.params.information
-        beta = beta_from_spec(self.network, info.beta, base=info.beta_base, seed=self.params.seed)
-        return InformationModel.from_network(self.network, beta, saturation_s=info.saturation_s)
+        return information_for(self.network, self.params)
 
     @property
     def comm_range_m(self) -> float:
@@ -458,6 +293,42 @@ def _read_json(path: Path) -> Any:
         raise RunFolderError(f"{path} is not valid JSON ({exc}); run the simulation again") from None
 
 
+def folder_version(root: str | Path) -> int:
+    """The format version of the run folder ``root``.
+
+    ``runfolder.json`` names it; a folder without that file was written before the
+    marker existed and is version 1.
+
+    Raises
+    ------
+    RunFolderError
+        The version is not one this fleetwatch reads (newer, or not a positive integer).
+    """
+    marker = Path(root) / "runfolder.json"
+    if not marker.is_file():
+        return 1
+    raw = _read_json(marker)
+    v = raw.get("format_version") if isinstance(raw, dict) else None
+    if not isinstance(v, int) or isinstance(v, bool) or not 1 <= v <= FORMAT_VERSION:
+        raise RunFolderError(
+            f"{marker} has format version {v!r}, which this fleetwatch does not read (it reads 1 to "
+            f"{FORMAT_VERSION}); upgrade fleetwatch (pip install -U fleetwatch) or run `fleetwatch run` again"
+        )
+    return v
+
+
+def _timing(folder: Path, version: int, metrics: dict[str, Any], calls: Frame) -> dict[str, Any]:
+    if version >= 2:
+        f = folder / "timing.json"
+        return dict(_read_json(f)) if f.is_file() else {}
+    # Version 1 kept the timings among the metrics and in the planner log.
+    out: dict[str, Any] = {k: metrics.pop(k) for k in TIMING_KEYS if k in metrics}
+    for col in CALL_TIMING_COLUMNS:
+        if col in calls.columns:
+            out[f"call_{col}"] = [float(v) for v in calls[col]]
+    return out
+
+
 def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFolder:
     """Read a run folder written by ``fleetwatch run --out``.
 
@@ -471,12 +342,13 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
     Returns
     -------
     RunFolder
+        Strategies in the paper's Table I order.
 
     Raises
     ------
     RunFolderError
-        The folder, ``config.toml`` or every strategy folder is missing, or a table
-        lacks a column.
+        The folder, ``config.toml`` or every strategy folder is missing, a table lacks
+        a column, or the format version is unknown.
     """
     root = Path(path)
     if not root.is_dir():
@@ -486,6 +358,7 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
         raise RunFolderError(
             f"{root} has no config.toml, so it is not a run folder; give the --out folder of `fleetwatch run`"
         )
+    version = folder_version(root)
     params = Parameters.from_toml(cfg)
     summary = _read_json(root / "summary.json") if (root / "summary.json").is_file() else {}
     stations_file = root / "stations.json"
@@ -494,30 +367,33 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
     )
     names = [str(s) for s in summary.get("strategies", [])]
     found = sorted(p.name for p in root.iterdir() if (p / "trajectory.parquet").is_file())
-    names = [s for s in names if s in found] + [s for s in found if s not in names]
-    names.sort(key=lambda s: STRATEGY_ORDER.index(s) if s in STRATEGY_ORDER else len(STRATEGY_ORDER))
+    names = in_table_order([s for s in names if s in found] + [s for s in found if s not in names])
     if not names:
         raise RunFolderError(
             f"{root} has no strategy folder with a trajectory.parquet; the run did not finish — "
             "run `fleetwatch run` again"
         )
+    extra = CALL_TIMING_COLUMNS if version == 1 else ()
     runs: dict[str, StrategyRun] = {}
     for name in names:
         folder = root / name
         tables: dict[str, Frame] = {}
-        for table, schema in SCHEMAS.items():
+        for table, schema in TABLES.items():
             f = folder / f"{table}.parquet"
             if f.is_file():
-                tables[table] = _read_parquet(f, schema, f"strategy {name}")
-            elif table in _OPTIONAL or table == "drones":
-                tables[table] = Frame.empty(schema)
+                tables[table] = _read_parquet(
+                    f, schema, f"strategy {name}", extra if table == "planner_calls" else ()
+                )
+            elif table in _OPTIONAL:
+                tables[table] = Frame.empty(table)
             else:
                 raise RunFolderError(f"{f} is missing; run `fleetwatch run` again")
         metrics_file = folder / "metrics.json"
         if metrics_file.is_file():
-            metrics = _read_json(metrics_file)
+            metrics = dict(_read_json(metrics_file))
         else:
-            metrics = summary.get("table", {}).get(name, {})
+            metrics = dict(summary.get("table", {}).get(name, {}))
+        timing = _timing(folder, version, metrics, tables["planner_calls"])
         tr = tables["trajectory"]
         order = np.lexsort((tr["t_start_s"], tr["drone"]))
         runs[name] = StrategyRun(
@@ -528,7 +404,8 @@ def load_run(path: str | Path, *, network: RoadNetwork | None = None) -> RunFold
             plans=tables["plans"],
             parcels=tables["parcels"],
             drones=tables["drones"],
-            metrics=dict(metrics),
+            metrics=metrics,
+            timing=timing,
             consumption_pct_per_min=params.fleet.consumption_pct_per_min,
         )
     return RunFolder(

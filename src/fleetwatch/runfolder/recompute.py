@@ -1,5 +1,8 @@
 """Table I metrics recomputed from a run folder's saved logs only.
 
+This code is deliberately independent of the simulator's and of
+:func:`~fleetwatch.runfolder.metrics.metrics_from_logs`: it is a check on both.
+
 The simulator reports its metrics from its live state; :func:`recompute_metrics`
 recomputes every one of them (except the wall time and the invariant count, which no
 log can give) from ``trajectory.parquet``, ``parcels.parquet``,
@@ -18,7 +21,8 @@ Definitions (``docs/simulation.md``):
 - ``delivery_delay_pct``: mean over delivered parcels of
   ``100 × (flown − shortest) / shortest``, flown = delivery − pickup time, shortest =
   shortest pickup→destination time;
-- ``planner_calls``, ``cpu_s_per_call``: rows of the planner log and their mean CPU;
+- ``planner_calls``, ``cpu_s_per_call``: rows of the planner log and the mean of the
+  per-call CPU times of ``timing.json``;
 - ``largest_cluster``: most drones merged or planned together in one event (1 when
   no event);
 - ``min_battery_pct``: lowest charge, over the start and every arc end;
@@ -27,20 +31,23 @@ Definitions (``docs/simulation.md``):
 
 from __future__ import annotations
 
+import json
 from collections import Counter
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from fleetwatch.information import information_for
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
-from fleetwatch.sim.outputs import METRIC_KEYS, read_table
-from fleetwatch.sim.simulator import BUDGET_TOL_S, build_information, load_run_network
+from fleetwatch.planner.validate import BUDGET_TOL_S
+from fleetwatch.runfolder.read import Frame, folder_version, read_frame
+from fleetwatch.runfolder.schema import ALL_METRIC_KEYS
 
 __all__ = ["RECOMPUTED_KEYS", "recompute_metrics"]
 
-RECOMPUTED_KEYS = tuple(k for k in METRIC_KEYS if k not in ("wall_s", "invariant_violations"))
+RECOMPUTED_KEYS = tuple(k for k in ALL_METRIC_KEYS if k not in ("wall_s", "invariant_violations"))
 """The metrics :func:`recompute_metrics` returns (all but ``wall_s`` and
 ``invariant_violations``)."""
 
@@ -62,14 +69,21 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
         The keys of :data:`RECOMPUTED_KEYS`.
     """
     d = Path(run_strategy_dir)
+    version = folder_version(d.parent)
     params = Parameters.from_toml(d.parent / "config.toml")
-    net = network if network is not None else load_run_network(params.network)
-    info = build_information(net, params)
-    traj = read_table(d, "trajectory")
-    parcels = read_table(d, "parcels")
-    calls = read_table(d, "planner_calls")
-    events = read_table(d, "events")
-    drones = read_table(d, "drones")
+    if network is not None:
+        net = network
+    else:
+        from fleetwatch.io import load_network
+
+        net = load_network(params.network)
+    info = information_for(net, params)
+    traj = read_frame(d / "trajectory.parquet", "trajectory")
+    parcels = read_frame(d / "parcels.parquet", "parcels")
+    calls = read_frame(d / "planner_calls.parquet", "planner_calls", extra=("cpu_s",))
+    events = read_frame(d / "events.parquet", "events")
+    drones = read_frame(d / "drones.parquet", "drones")
+    cpu = _call_cpu(d, version, calls)
 
     delivered = np.isfinite(parcels["delivered_s"])
     capped = not bool(delivered.all())
@@ -110,8 +124,8 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
         "coverage_pct": float(100.0 * np.mean(last > 0)),
         "aoi_pct": float(100.0 * np.mean((t_end - last) / max(t_end, 1e-9))),
         "delivery_delay_pct": float(delay.mean()) if delay.size else 0.0,
-        "planner_calls": int(calls["call_id"].shape[0]),
-        "cpu_s_per_call": float(calls["cpu_s"].mean()) if calls["cpu_s"].size else 0.0,
+        "planner_calls": len(calls),
+        "cpu_s_per_call": float(cpu.mean()) if cpu.size else 0.0,
         "parcels_delivered": int(delivered.sum()),
         "horizon_s": float(t_end),
         "horizon_cap_hit": capped,
@@ -120,3 +134,10 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
         "min_battery_pct": float(batteries.min()),
         "budget_overruns": overruns,
     }
+
+
+def _call_cpu(folder: Path, version: int, calls: Frame) -> np.ndarray:
+    if version == 1:
+        return np.asarray(calls["cpu_s"], dtype=np.float64)
+    timing = json.loads((folder / "timing.json").read_text(encoding="utf-8"))
+    return np.asarray(timing["call_cpu_s"], dtype=np.float64)
