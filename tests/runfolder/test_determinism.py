@@ -32,7 +32,9 @@ def test_two_runs_with_one_seed_write_identical_bytes(
         assert timing["wall_s"] > 0 and len(timing["call_cpu_s"]) == metrics["planner_calls"]
 
 
-def test_parquet_metadata_has_no_timestamps(tmp_path: Path, grid6: RoadNetwork, small_params: Parameters) -> None:
+def test_parquet_metadata_has_no_timestamps(
+    tmp_path: Path, grid6: RoadNetwork, small_params: Parameters
+) -> None:
     """The Parquet footers hold only the writer name and the Arrow schema: no time."""
     out = run(small_params, strategies=["decentralized"], out_dir=tmp_path, network=grid6).out_dir
     assert out is not None

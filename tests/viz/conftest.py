@@ -16,7 +16,7 @@ from types import ModuleType
 import matplotlib
 import pytest
 
-from fleetwatch.viz.runfolder import RunFolder, load_run
+from fleetwatch.runfolder import RunFolder, load_run
 
 from .fakerun import write_fake_run
 

@@ -8,31 +8,31 @@ station when its battery runs low (``charge`` leg). Information gain is eq. 1 wi
 true global last-visit times. In the cooperative strategy, drones that come within the
 communication range log a ``merge`` and ``replan`` and a ``merge`` planner call whose
 plans are the routes they then fly, beside their shortest paths. This is the contract
-of ``/docs/figures.md`` (the simulator writes the same tables), not a simulation of the
-planner: the tests only need trajectories that are consistent with the network.
+of ``docs/simulation.md`` (the simulator writes the same tables), not a simulation of the
+planner: the tests only need trajectories that are consistent with the network. The
+speed, consumption and charging rate are the parameters'; the metrics come from
+:func:`fleetwatch.runfolder.metrics_from_logs` and the folder is written by
+:func:`fleetwatch.runfolder.write_run`, so its files follow the one schema.
 """
 
 from __future__ import annotations
 
 import itertools
-import json
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pyarrow as pa
-import pyarrow.parquet as pq
+import numpy.typing as npt
 
-from fleetwatch.information import InformationModel, beta_from_spec
+from fleetwatch.information import InformationModel, information_for
 from fleetwatch.io import save_network_csv
 from fleetwatch.network import RoadNetwork
-from fleetwatch.params import Parameters
+from fleetwatch.params import FleetParams, Parameters
+from fleetwatch.runfolder import TABLES, metrics_from_logs, write_run
 
 __all__ = ["grid_network", "write_fake_run"]
-
-SPEED = 8.0
-CONS = 1.68  # %/min
-CHARGE = 4.8  # %/min
 
 
 def grid_network(nx: int = 7, ny: int = 6, pitch: float = 120.0) -> RoadNetwork:
@@ -40,8 +40,20 @@ def grid_network(nx: int = 7, ny: int = 6, pitch: float = 120.0) -> RoadNetwork:
     return RoadNetwork.grid(ny, nx, pitch, origin_xy=(1000.0, 2000.0), name="grid")
 
 
-def _write(path: Path, cols: dict[str, Any], schema: dict[str, pa.DataType]) -> None:
-    pq.write_table(pa.table({k: pa.array(cols[k], type=t) for k, t in schema.items()}), path)
+@dataclass(frozen=True)
+class _Output:
+    """One strategy's metrics and logs, as the run-folder writer takes them."""
+
+    metrics: dict[str, Any]
+    tables: dict[str, dict[str, list[Any]]]
+    stations: npt.NDArray[np.int64]
+    violations: Sequence[str] = field(default_factory=tuple)
+
+
+def _columns(table: str, rows: list[dict[str, Any]], extra: tuple[str, ...] = ()) -> dict[str, list[Any]]:
+    """Row dicts → the column lists of log ``table`` (plus ``extra`` columns)."""
+    names = [c.name for c in TABLES[table]] + list(extra)
+    return {n: [r[n] for r in rows] for n in names}
 
 
 def _simulate(
@@ -55,8 +67,10 @@ def _simulate(
     stations: list[int],
     rng: np.random.Generator,
     comm_range: float,
+    fleet: FleetParams,
 ) -> dict[str, Any]:
     sp = net.shortest_paths
+    speed, cons, charge = fleet.speed_mps, fleet.consumption_pct_per_min, fleet.charging_pct_per_min
     rows: list[dict[str, Any]] = []
     events: list[dict[str, Any]] = []
     legs_meta: list[dict[str, Any]] = []  # (drone, leg rows) for planner calls
@@ -70,8 +84,8 @@ def _simulate(
         first = len(rows)
         for a, b in itertools.pairwise(path):
             s = net.segment_between(int(a), int(b))
-            dt = float(net.seg_length_m[s]) / SPEED
-            bat[d] -= CONS * dt / 60.0
+            dt = float(net.seg_length_m[s]) / speed
+            bat[d] -= cons * dt / 60.0
             rows.append(
                 {
                     "drone": d,
@@ -119,7 +133,7 @@ def _simulate(
         events.append(
             {"time_s": t, "drone": d, "kind": "delivery", "parcel": pid, "node": dst, "cluster": str(d)}
         )
-        shortest_s = sp.dist_m(o, dst) / SPEED
+        shortest_s = sp.dist_m(o, dst) / speed
         parcel_rows.append(
             {
                 "parcel": pid,
@@ -141,7 +155,7 @@ def _simulate(
             events.append(
                 {"time_s": t, "drone": d, "kind": "charge_start", "parcel": -1, "node": st, "cluster": str(d)}
             )
-            t_end = t + (90.0 - bat[d]) / CHARGE * 60.0
+            t_end = t + (90.0 - bat[d]) / charge * 60.0
             bat[d] = 90.0
             events.append(
                 {
@@ -202,7 +216,7 @@ def _simulate(
             path = sp.path(start, end)
             for k, n in enumerate(path):
                 if k:
-                    ts += sp.dist_m(int(path[k - 1]), int(n)) / SPEED
+                    ts += sp.dist_m(int(path[k - 1]), int(n)) / speed
                     s = net.segment_between(int(path[k - 1]), int(n))
                     obj_s += float(info.reward_at([s], [ts], lv)[0])
                 plans.append(
@@ -340,10 +354,7 @@ def write_fake_run(
             "information.beta": "uniform",
         }
     )
-    (root / "config.toml").write_text(params.to_toml(), encoding="utf-8")
-    info = InformationModel.from_network(
-        net, beta_from_spec(net, "uniform", base=params.information.beta_base)
-    )
+    info = information_for(net, params)
     rng = np.random.default_rng(seed)
     # Start all drones near the middle so that they meet; parcels across the network.
     centre = net.nearest_node(*net.xy.mean(axis=0))
@@ -361,8 +372,7 @@ def write_fake_run(
             continue
         parcels.append((t, o, d))
         t += float(rng.exponential(1.0 / 0.8))
-    (root / "stations.json").write_text(json.dumps({"nodes": stations}), encoding="utf-8")
-    table = {}
+    results: dict[str, _Output] = {}
     for k, strat in enumerate(strategies):
         out = _simulate(
             net,
@@ -375,122 +385,20 @@ def write_fake_run(
             stations,
             np.random.default_rng(seed + 100 + k),
             params.planning.comm_range_m,
+            params.fleet,
         )
-        folder = root / strat
-        folder.mkdir(exist_ok=True)
-        rows = out["rows"]
-        _write(
-            folder / "trajectory.parquet",
-            {c: [r[c] for r in rows] for c in rows[0]},
-            {
-                "drone": pa.int64(),
-                "t_start_s": pa.float64(),
-                "t_end_s": pa.float64(),
-                "from_node": pa.int64(),
-                "to_node": pa.int64(),
-                "segment": pa.int64(),
-                "leg": pa.string(),
-                "battery_pct": pa.float64(),
-                "parcel": pa.int64(),
-                "info_gain": pa.float64(),
-            },
-        )
-        ev = out["events"]
-        _write(
-            folder / "events.parquet",
-            {c: [e[c] for e in ev] for c in ev[0]},
-            {
-                "time_s": pa.float64(),
-                "drone": pa.int64(),
-                "kind": pa.string(),
-                "parcel": pa.int64(),
-                "node": pa.int64(),
-                "cluster": pa.string(),
-            },
-        )
-        calls = out["calls"]
-        _write(
-            folder / "planner_calls.parquet",
-            {c: [e[c] for e in calls] for c in calls[0]},
-            {
-                "call_id": pa.int64(),
-                "time_s": pa.float64(),
-                "trigger": pa.string(),
-                "members": pa.string(),
-                "k": pa.int64(),
-                "planner": pa.string(),
-                "status": pa.string(),
-                "objective": pa.float64(),
-                "objective_shortest": pa.float64(),
-                "gap": pa.float64(),
-                "cpu_s": pa.float64(),
-                "wall_s": pa.float64(),
-                "fallback_reason": pa.string(),
-            },
-        )
-        pl = out["plans"]
-        _write(
-            folder / "plans.parquet",
-            {c: [e[c] for e in pl] for c in pl[0]},
-            {
-                "call_id": pa.int64(),
-                "drone": pa.int64(),
-                "kind": pa.string(),
-                "seq": pa.int64(),
-                "node": pa.int64(),
-                "t_s": pa.float64(),
-            },
-        )
-        pr = out["parcels"]
-        _write(
-            folder / "parcels.parquet",
-            {c: [e[c] for e in pr] for c in pr[0]},
-            {
-                "parcel": pa.int64(),
-                "release_s": pa.float64(),
-                "origin": pa.int64(),
-                "destination": pa.int64(),
-                "drone": pa.int64(),
-                "pickup_s": pa.float64(),
-                "delivered_s": pa.float64(),
-                "shortest_s": pa.float64(),
-                "flown_s": pa.float64(),
-                "delay_pct": pa.float64(),
-            },
-        )
-        _write(
-            folder / "drones.parquet",
-            {"drone": list(range(n_drones)), "start_node": starts, "start_battery_pct": batteries},
-            {"drone": pa.int64(), "start_node": pa.int64(), "start_battery_pct": pa.float64()},
-        )
-        seg = np.array([r["segment"] for r in rows])
-        horizon = max(r["t_end_s"] for r in rows)
-        lv = np.zeros(net.n_segments)
-        np.maximum.at(lv, seg, [r["t_end_s"] for r in rows])
-        metrics = {
-            "total_info_gain": float(sum(r["info_gain"] for r in rows)),
-            "coverage_pct": 100.0 * np.unique(seg).size / net.n_segments,
-            "aoi_pct": 100.0 * float(np.mean(horizon - lv)) / horizon,
-            "delivery_delay_pct": float(np.mean([p["delay_pct"] for p in pr])),
-            "planner_calls": len(calls),
-            "cpu_s_per_call": float(np.mean([c["cpu_s"] for c in calls])),
-            "parcels_delivered": len(pr),
-            "horizon_s": horizon,
-            "horizon_cap_hit": False,
-            "fallbacks": {},
-            "largest_cluster": max(c["k"] for c in calls),
-            "min_battery_pct": float(min(r["battery_pct"] for r in rows)),
-            "wall_s": 0.5,
-            "budget_overruns": 0,
+        drones = [
+            {"drone": d, "start_node": starts[d], "start_battery_pct": batteries[d]} for d in range(n_drones)
+        ]
+        tables = {
+            "trajectory": _columns("trajectory", out["rows"]),
+            "events": _columns("events", out["events"]),
+            "planner_calls": _columns("planner_calls", out["calls"], extra=("cpu_s", "wall_s")),
+            "plans": _columns("plans", out["plans"]),
+            "parcels": _columns("parcels", out["parcels"]),
+            "drones": _columns("drones", drones),
         }
-        (folder / "metrics.json").write_text(json.dumps(metrics), encoding="utf-8")
-        table[strat] = metrics
-    summary = {
-        "strategies": list(strategies),
-        "table": table,
-        "fleetwatch_version": "0.1.0",
-        "seed": seed,
-        "network": spec,
-    }
-    (root / "summary.json").write_text(json.dumps(summary), encoding="utf-8")
+        metrics = metrics_from_logs(tables, network=net, params=params, wall_s=0.5)
+        results[strat] = _Output(metrics, tables, np.asarray(stations, dtype=np.int64))
+    write_run(root, params, results)
     return root

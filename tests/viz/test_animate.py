@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from fleetwatch import ConfigError
+from fleetwatch.runfolder import RunFolder
 from fleetwatch.viz.animate import FleetAnimation, animate_run, frame_times
-from fleetwatch.viz.runfolder import RunFolder
+from fleetwatch.viz.states import state_at
 
 from .conftest import require
 
@@ -35,7 +36,7 @@ def test_update_moves_drones_disks_and_fades_segments(fake_run: RunFolder) -> No
     grey = anim.roads.get_colors().copy()
     t = 120.0
     anim.update(t)
-    st = sr.state_at(t, fake_run.network.xy)
+    st = state_at(sr, t, fake_run.network.xy)
     np.testing.assert_allclose(anim.drones.get_offsets(), st.xy - o)
     np.testing.assert_allclose(anim.disks.get_offsets(), st.xy - o)
     visited = sr.visit_counts(t, fake_run.network.n_segments) > 0

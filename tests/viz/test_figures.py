@@ -11,13 +11,14 @@ from matplotlib.collections import LineCollection, PatchCollection, PathCollecti
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from fleetwatch import ConfigError
+from fleetwatch.runfolder import RunFolder, RunFolderError
 from fleetwatch.viz.coverage import age_at_end, plot_aoi, plot_coverage
 from fleetwatch.viz.figures import FIGURES, write_figures
 from fleetwatch.viz.info_gain import plot_info_gain
 from fleetwatch.viz.palette import LEG_COLORS, STRATEGY_COLORS
-from fleetwatch.viz.runfolder import RunFolder, RunFolderError
 from fleetwatch.viz.snapshot import plot_snapshot
 from fleetwatch.viz.spacetime import choose_call, plot_spacetime
+from fleetwatch.viz.states import state_at
 from fleetwatch.viz.summary import TABLE_METRICS, plot_summary
 
 
@@ -50,7 +51,7 @@ def test_snapshot_shows_fleet_disks_parcels_and_legs(fake_run: RunFolder) -> Non
     fig = plot_snapshot(fake_run, "decentralized", t)
     (ax,) = fig.axes
     sr = fake_run.strategy("decentralized")
-    st = sr.state_at(t, fake_run.network.xy)
+    st = state_at(sr, t, fake_run.network.xy)
     o = fake_run.network.xy.min(axis=0)
     (drones,) = _by_gid(ax, "drones")
     assert isinstance(drones, PathCollection)
@@ -170,7 +171,7 @@ def test_summary_bars_match_metrics(real_run: RunFolder) -> None:
     for ax, (key, label) in zip(fig.axes, TABLE_METRICS, strict=True):
         assert ax.get_ylabel() == label
         heights = [p.get_height() for p in ax.patches]
-        want = [float(real_run.strategy(n).metrics.get(key) or 0.0) for n in real_run.strategies]
+        want = [float(real_run.strategy(n).all_metrics.get(key) or 0.0) for n in real_run.strategies]
         np.testing.assert_allclose(np.nan_to_num(heights), np.nan_to_num(want), rtol=1e-9)
         assert [t.get_text() for t in ax.get_xticklabels()] == real_run.strategies
 
@@ -197,7 +198,7 @@ def test_no_plans_skips_3d_view_with_warning(fake_run_dir: Path, tmp_path: Path)
     import shutil
 
     from fleetwatch import FleetwatchWarning
-    from fleetwatch.viz.runfolder import load_run
+    from fleetwatch.runfolder import load_run
 
     copy = tmp_path / "run"
     shutil.copytree(fake_run_dir, copy)

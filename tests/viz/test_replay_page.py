@@ -20,8 +20,9 @@ from typing import Any
 import numpy as np
 import pytest
 
+from fleetwatch.runfolder import RunFolder
 from fleetwatch.viz.replay import replay_data, replay_html, write_replay
-from fleetwatch.viz.runfolder import RunFolder
+from fleetwatch.viz.states import state_at
 
 from .conftest import IN_CI, require
 
@@ -149,7 +150,7 @@ def test_loads_offline_without_console_errors(real_page: Page) -> None:
 
 
 def test_positions_match_python_for_every_strategy(real_page: Page, real_run: RunFolder) -> None:
-    """getDronePositions() equals StrategyRun.state_at (within the 0.1 m/0.1 s quantisation)."""
+    """getDronePositions() equals fleetwatch.viz.states.state_at (within the 0.1 m/0.1 s quantisation)."""
     xy = real_run.network.xy
     for name in real_run.strategies:
         real_page.js(f"fleetwatchReplay.setStrategy({json.dumps(name)})")
@@ -158,7 +159,7 @@ def test_positions_match_python_for_every_strategy(real_page: Page, real_run: Ru
             t = _clear_of_boundaries(sr, float(t0))
             real_page.js(f"fleetwatchReplay.setTime({t})")
             js = real_page.js("fleetwatchReplay.getDronePositions()")
-            st = sr.state_at(float(t), xy)
+            st = state_at(sr, float(t), xy)
             assert [p["drone"] for p in js] == st.drone.tolist()
             got = np.array([[p["x"], p["y"]] for p in js])
             assert np.abs(got - st.xy).max() < 1.5, (name, t)
@@ -199,7 +200,7 @@ def test_slider_moves_drones(real_page: Page, real_run: RunFolder) -> None:
     end = real_page.positions()
     assert np.linalg.norm(end - start, axis=1).max() > 100.0
     sr = real_run.strategy("decentralized")
-    np.testing.assert_allclose(end, sr.state_at(horizon, real_run.network.xy).xy, atol=1.5)
+    np.testing.assert_allclose(end, state_at(sr, horizon, real_run.network.xy).xy, atol=1.5)
     assert page.locator("#clock").inner_text().startswith("t = ")
 
 
@@ -225,7 +226,7 @@ def test_strategy_switch_and_hover(real_page: Page, real_run: RunFolder) -> None
     t = 0.4 * sr.horizon_s
     page.select_option("#strategy", "shortest")
     real_page.js(f"fleetwatchReplay.setTime({t})")
-    np.testing.assert_allclose(real_page.positions(), sr.state_at(t, real_run.network.xy).xy, atol=1.5)
+    np.testing.assert_allclose(real_page.positions(), state_at(sr, t, real_run.network.xy).xy, atol=1.5)
     d = int(sr.drone_ids[0])
     pos = real_page.js(f"fleetwatchReplay.screenPosition({d})")
     box = page.locator("#map").bounding_box()
@@ -233,7 +234,7 @@ def test_strategy_switch_and_hover(real_page: Page, real_run: RunFolder) -> None
     tip = page.locator("#tip")
     assert tip.is_visible()
     text = tip.inner_text()
-    st = sr.state_at(t, real_run.network.xy)
+    st = state_at(sr, t, real_run.network.xy)
     assert f"drone {d}" in text and f"state: {st.state[0]}" in text
     assert f"battery: {st.battery_pct[0]:.1f} %" in text and "parcel:" in text
     page.mouse.move(box["x"] + 2, box["y"] + 2)

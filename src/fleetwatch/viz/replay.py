@@ -101,7 +101,7 @@ def _strategy_data(run: RunFolder, sr: StrategyRun, k: int) -> dict[str, Any]:
         {(int(t), cidx[c]) for t, c in zip(_times(ev["time_s"][m]), ev["cluster"][m], strict=True)}
     )
     pr = sr.parcels
-    metrics = {k2: v for k2, v in sr.metrics.items() if isinstance(v, int | float | str | bool)}
+    metrics = {k2: v for k2, v in sr.all_metrics.items() if isinstance(v, int | float | str | bool)}
     return {
         "name": sr.name,
         "color": strategy_color(sr.name, k),

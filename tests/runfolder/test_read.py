@@ -1,0 +1,69 @@
+"""Reading run folders: typed tables, strategy order, timing, versions, one-line errors."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from fleetwatch import FleetwatchError
+from fleetwatch.runfolder import TABLES, RunFolder, RunFolderError, load_run
+
+
+def test_load_fake_run_tables(fake_run: RunFolder) -> None:
+    """The hand-made run loads with its strategies in Table I order and typed columns."""
+    assert fake_run.strategies == ["shortest", "distributed", "decentralized"]
+    sr = fake_run.strategy()
+    assert sr.name == "decentralized"
+    for table, columns in TABLES.items():
+        frame = getattr(sr, table)
+        assert list(frame) == [c.name for c in columns]
+        for c in columns:
+            assert frame[c.name].dtype.kind == {"i": "i", "f": "f", "s": "U"}[c.kind], (table, c.name)
+    tr = sr.trajectory
+    # Sorted by drone, then start time.
+    key = tr["drone"] * 1e7 + tr["t_start_s"]
+    assert np.all(np.diff(key) >= 0)
+    assert fake_run.network.n_nodes == 42
+    assert fake_run.comm_range_m == 300.0
+
+
+def test_unknown_strategy_is_one_line_error(fake_run: RunFolder) -> None:
+    """Asking for a strategy the run lacks names the ones it has."""
+    with pytest.raises(RunFolderError, match="choose one of shortest, distributed, decentralized"):
+        fake_run.strategy("centralized")
+
+
+def test_missing_folder_and_config(tmp_path: Path) -> None:
+    """A missing folder or one without config.toml is a FleetwatchError, not a traceback."""
+    with pytest.raises(FleetwatchError, match="not found"):
+        load_run(tmp_path / "nope")
+    with pytest.raises(FleetwatchError, match=r"no config\.toml"):
+        load_run(tmp_path)
+
+
+def test_missing_column_is_named(fake_run_dir: Path, tmp_path: Path) -> None:
+    """A trajectory without the ``leg`` column is rejected with the column's name."""
+    copy = tmp_path / "run"
+    shutil.copytree(fake_run_dir, copy)
+    f = copy / "shortest" / "trajectory.parquet"
+    pq.write_table(pq.read_table(f).drop(["leg"]), f)
+    with pytest.raises(RunFolderError, match=r"lacks column\(s\) leg"):
+        load_run(copy)
+
+
+def test_cumulative_gain_and_coverage_match_metrics(real_run: RunFolder) -> None:
+    """On a real simulator run, the curve ends at total_info_gain and visits give coverage_pct."""
+    n_seg = real_run.network.n_segments
+    for name in real_run.strategies:
+        sr = real_run.strategy(name)
+        t, g = sr.cumulative_info_gain()
+        assert np.all(np.diff(t) >= 0) and np.all(np.diff(g) >= -1e-9)
+        assert g[-1] == pytest.approx(sr.metrics["total_info_gain"], rel=1e-6)
+        counts = sr.visit_counts(sr.horizon_s, n_seg)
+        assert 100.0 * np.mean(counts > 0) == pytest.approx(sr.metrics["coverage_pct"], abs=0.01)
+        last = sr.last_visit(sr.horizon_s, n_seg)
+        assert np.array_equal(np.isfinite(last), counts > 0)
