@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
 from fleetwatch import FleetwatchError
-from fleetwatch.runfolder import TABLES, RunFolder, RunFolderError, load_run
+from fleetwatch.runfolder import FORMAT_VERSION, TABLES, RunFolder, RunFolderError, load_run
 
 
 def test_load_fake_run_tables(fake_run: RunFolder) -> None:
@@ -67,3 +69,64 @@ def test_cumulative_gain_and_coverage_match_metrics(real_run: RunFolder) -> None
         assert 100.0 * np.mean(counts > 0) == pytest.approx(sr.metrics["coverage_pct"], abs=0.01)
         last = sr.last_visit(sr.horizon_s, n_seg)
         assert np.array_equal(np.isfinite(last), counts > 0)
+
+
+def test_write_read_round_trip(real_run_dir: Path, real_run: RunFolder) -> None:
+    """What the simulator wrote reads back unchanged: metrics, timing, every column."""
+    assert real_run.strategies == ["shortest", "distributed", "centralized", "decentralized"]
+    for name in real_run.strategies:
+        sr = real_run.strategy(name)
+        folder = real_run_dir / name
+        assert sr.metrics == json.loads((folder / "metrics.json").read_text())
+        assert sr.timing == json.loads((folder / "timing.json").read_text())
+        assert sr.all_metrics["cpu_s_per_call"] == sr.timing["cpu_s_per_call"]
+        for table, columns in TABLES.items():
+            raw = pq.read_table(folder / f"{table}.parquet").to_pydict()
+            frame = getattr(sr, table)
+            if table == "trajectory":  # the reader sorts it by drone, then start time
+                order = np.lexsort((raw["t_start_s"], raw["drone"]))
+                raw = {k: [v[i] for i in order] for k, v in raw.items()}
+            for c in columns:
+                np.testing.assert_array_equal(
+                    frame[c.name], np.asarray(raw[c.name]), err_msg=f"{table}.{c.name}"
+                )
+
+
+def test_newer_format_version_is_one_line_error(real_run_dir: Path, tmp_path: Path) -> None:
+    """A folder of a newer format version is refused with the version and the fix."""
+    copy = tmp_path / "run"
+    shutil.copytree(real_run_dir, copy)
+    (copy / "runfolder.json").write_text(json.dumps({"format_version": FORMAT_VERSION + 1}))
+    with pytest.raises(
+        RunFolderError, match=f"format version {FORMAT_VERSION + 1}.*upgrade fleetwatch"
+    ) as exc:
+        load_run(copy)
+    assert "\n" not in str(exc.value)
+    (copy / "runfolder.json").write_text(json.dumps({"format_version": "two"}))
+    with pytest.raises(RunFolderError, match="format version 'two'"):
+        load_run(copy)
+
+
+def test_unmarked_folder_reads_as_version_1(real_run_dir: Path, tmp_path: Path) -> None:
+    """A folder written before the marker (timings in metrics.json and the planner log)
+    reads as version 1: the timings are found where that version kept them."""
+    copy = tmp_path / "old"
+    shutil.copytree(real_run_dir, copy)
+    (copy / "runfolder.json").unlink()
+    for s in ("shortest", "decentralized"):
+        folder = copy / s
+        timing = json.loads((folder / "timing.json").read_text())
+        (folder / "timing.json").unlink()
+        metrics = json.loads((folder / "metrics.json").read_text())
+        metrics |= {"cpu_s_per_call": timing["cpu_s_per_call"], "wall_s": timing["wall_s"]}
+        (folder / "metrics.json").write_text(json.dumps(metrics))
+        calls = pq.read_table(folder / "planner_calls.parquet")
+        calls = calls.append_column("cpu_s", pa.array(timing["call_cpu_s"], type=pa.float64()))
+        calls = calls.append_column("wall_s", pa.array(timing["call_wall_s"], type=pa.float64()))
+        pq.write_table(calls, folder / "planner_calls.parquet")
+    old = load_run(copy)
+    new = load_run(real_run_dir)
+    for s in ("shortest", "decentralized"):
+        assert old.strategy(s).metrics == new.strategy(s).metrics
+        assert old.strategy(s).timing == new.strategy(s).timing
+        assert old.strategy(s).all_metrics == new.strategy(s).all_metrics

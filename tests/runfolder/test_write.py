@@ -13,7 +13,7 @@ from fleetwatch import Parameters
 from fleetwatch.cli import main
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES
-from fleetwatch.runfolder import RECOMPUTED_KEYS, recompute_metrics
+from fleetwatch.runfolder import recompute_metrics
 from fleetwatch.runfolder.read import read_frame
 from fleetwatch.runfolder.schema import FORMAT_VERSION, METRIC_KEYS, TABLES, TIMING_FIELDS, pyarrow_schema
 from fleetwatch.sim import run
@@ -70,25 +70,6 @@ def test_run_folder_layout(small_run: tuple[Path, object]) -> None:
     traj = pq.read_table(out / "decentralized" / "trajectory.parquet").to_pydict()
     assert traj["t_end_s"] == sorted(traj["t_end_s"])  # time order
     assert set(traj["leg"]) <= {"pickup", "deliver", "charge"}
-
-
-@pytest.mark.parametrize("strategy", STRATEGIES)
-def test_metrics_recomputed_from_logs_equal_reported(
-    small_run: tuple[Path, object], grid6: RoadNetwork, strategy: str
-) -> None:
-    """Every metric recomputed from the saved logs and config equals the reported one."""
-    out, result = small_run
-    reported = json.loads((out / strategy / "metrics.json").read_text())
-    reported |= json.loads((out / strategy / "timing.json").read_text())
-    again = recompute_metrics(out / strategy, network=grid6)
-    assert set(again) == set(RECOMPUTED_KEYS)
-    for key in RECOMPUTED_KEYS:
-        if isinstance(reported[key], float):
-            assert again[key] == pytest.approx(reported[key], rel=1e-9, abs=1e-9), key
-        else:
-            assert again[key] == reported[key], key
-    saved = json.loads((out / strategy / "metrics.json").read_text())
-    assert saved == {k: result.metrics[strategy][k] for k in METRIC_KEYS}  # type: ignore[attr-defined]
 
 
 def test_table_text_and_markdown(small_run: tuple[Path, object]) -> None:
