@@ -54,13 +54,13 @@ def test_update_moves_drones_disks_and_fades_segments(fake_run: RunFolder) -> No
     assert sum(w > 1.0 for w in anim.disks.get_linewidths()) >= 2
 
 
-def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
+def test_gif_has_the_frames(real_run: RunFolder, tmp_path: Path) -> None:
     """A GIF with max_frames frames of the figure's size, and frames that differ."""
     from PIL import Image
 
     seen: list[float] = []
     out = animate_run(
-        fake_run,
+        real_run,
         tmp_path / "a.gif",
         fps=5,
         speed=60,
@@ -69,7 +69,7 @@ def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
         progress=False,
         on_frame=lambda i, t: seen.append(t),
     )
-    assert len(seen) == 8 and seen[-1] == pytest.approx(fake_run.strategy().horizon_s)
+    assert len(seen) == 8 and seen[-1] == pytest.approx(real_run.strategy().horizon_s)
     with Image.open(out) as im:
         assert im.n_frames == 8
         im.seek(0)

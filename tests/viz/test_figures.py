@@ -176,21 +176,21 @@ def test_summary_bars_match_metrics(real_run: RunFolder) -> None:
         assert [t.get_text() for t in ax.get_xticklabels()] == real_run.strategies
 
 
-def test_write_figures_png(fake_run: RunFolder, tmp_path: Path) -> None:
+def test_write_figures_png(real_run: RunFolder, tmp_path: Path) -> None:
     """All six figures are written as real, non-blank PNGs; an unknown format is refused.
 
     (PDF output is checked in ``test_viz_commands.py``.)
     """
     from PIL import Image
 
-    paths = write_figures(fake_run, tmp_path / "png", fmt="png", dpi=60)
+    paths = write_figures(real_run, tmp_path / "png", fmt="png", dpi=60)
     assert [p.stem for p in paths] == list(FIGURES)
     for p in paths:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 200
             assert np.asarray(im.convert("L")).std() > 5  # not blank
     with pytest.raises(ConfigError, match="unknown; use png or pdf"):
-        write_figures(fake_run, tmp_path, fmt="svg")
+        write_figures(real_run, tmp_path, fmt="svg")
 
 
 def test_no_plans_skips_3d_view_with_warning(fake_run_dir: Path, tmp_path: Path) -> None:

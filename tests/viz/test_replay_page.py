@@ -57,11 +57,11 @@ def test_page_is_self_contained(real_run: RunFolder) -> None:
     assert data == replay_data(real_run)
 
 
-def test_quantised_data_round_trips(fake_run: RunFolder) -> None:
+def test_quantised_data_round_trips(real_run: RunFolder) -> None:
     """Times rebuilt from gaps and durations are the logged ones to 0.05 s; gain to 0.005."""
-    data = replay_data(fake_run)
+    data = replay_data(real_run)
     for s in data["strategies"]:
-        tr = fake_run.strategy(s["name"]).trajectory
+        tr = real_run.strategy(s["name"]).trajectory
         ts, te, r = [], [], 0
         for c in s["count"]:
             prev = 0

@@ -8,10 +8,10 @@ from fleetwatch.runfolder import RunFolder
 from fleetwatch.viz.states import DroneTracks, state_at
 
 
-def test_state_at_follows_arcs(fake_run: RunFolder) -> None:
+def test_state_at_follows_arcs(real_run: RunFolder) -> None:
     """Mid-arc a drone is on the straight line between the arc's nodes at the right fraction."""
-    sr = fake_run.strategy("decentralized")
-    xy = fake_run.network.xy
+    sr = real_run.strategy("decentralized")
+    xy = real_run.network.xy
     tr = sr.trajectory
     tracks = DroneTracks(sr)
     for r in (0, 5, len(tr) // 2, len(tr) - 1):
