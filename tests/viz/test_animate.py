@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from fleetwatch import ConfigError
+from fleetwatch.runfolder import RunFolder
 from fleetwatch.viz.animate import FleetAnimation, animate_run, frame_times
-from fleetwatch.viz.runfolder import RunFolder
+from fleetwatch.viz.states import state_at
 
 from .conftest import require
 
@@ -35,7 +36,7 @@ def test_update_moves_drones_disks_and_fades_segments(fake_run: RunFolder) -> No
     grey = anim.roads.get_colors().copy()
     t = 120.0
     anim.update(t)
-    st = sr.state_at(t, fake_run.network.xy)
+    st = state_at(sr, t, fake_run.network.xy)
     np.testing.assert_allclose(anim.drones.get_offsets(), st.xy - o)
     np.testing.assert_allclose(anim.disks.get_offsets(), st.xy - o)
     visited = sr.visit_counts(t, fake_run.network.n_segments) > 0
@@ -53,13 +54,13 @@ def test_update_moves_drones_disks_and_fades_segments(fake_run: RunFolder) -> No
     assert sum(w > 1.0 for w in anim.disks.get_linewidths()) >= 2
 
 
-def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
+def test_gif_has_the_frames(real_run: RunFolder, tmp_path: Path) -> None:
     """A GIF with max_frames frames of the figure's size, and frames that differ."""
     from PIL import Image
 
     seen: list[float] = []
     out = animate_run(
-        fake_run,
+        real_run,
         tmp_path / "a.gif",
         fps=5,
         speed=60,
@@ -68,7 +69,7 @@ def test_gif_has_the_frames(fake_run: RunFolder, tmp_path: Path) -> None:
         progress=False,
         on_frame=lambda i, t: seen.append(t),
     )
-    assert len(seen) == 8 and seen[-1] == pytest.approx(fake_run.strategy().horizon_s)
+    assert len(seen) == 8 and seen[-1] == pytest.approx(real_run.strategy().horizon_s)
     with Image.open(out) as im:
         assert im.n_frames == 8
         im.seek(0)
