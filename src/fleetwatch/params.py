@@ -44,7 +44,9 @@ __all__ = [
 ]
 
 STRATEGIES = ("shortest", "distributed", "decentralized", "centralized")
-"""The four strategies of the paper (IV-B), in the order a run simulates them (Table I lists them in :data:`fleetwatch.runfolder.schema.STRATEGY_ORDER`)."""
+"""The four strategies of the paper (IV-B), in the order a run simulates them.
+
+Table I lists them in :data:`fleetwatch.runfolder.schema.STRATEGY_ORDER`."""
 
 T = TypeVar("T")
 
