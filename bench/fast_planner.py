@@ -40,8 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from fleetwatch.eixample import eixample_network
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network import RoadNetwork, eixample_network
 from fleetwatch.planner import PlannerOptions, evaluate_routes, plan, shortest_routes
 from fleetwatch.planner import fast as _fast
 from fleetwatch.planner.examples import random_cluster_instance

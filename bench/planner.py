@@ -44,7 +44,7 @@ PLANNERS = ("milp-exact", "milp-paper", "milp-exact-tf", "fast", "shortest")
 
 
 def _networks(names: list[str]) -> list[tuple[str, Any]]:
-    from fleetwatch.eixample import eixample_network
+    from fleetwatch.network import eixample_network
 
     out: list[tuple[str, Any]] = []
     for name in names:
@@ -55,7 +55,7 @@ def _networks(names: list[str]) -> list[tuple[str, Any]]:
             if not edges.is_file():
                 print(f"skipping the real Eixample: {edges} not found", file=sys.stderr)
                 continue
-            from fleetwatch.io import load_network
+            from fleetwatch.network import load_network
 
             net = load_network(str(edges))
             out.append((f"real Eixample ({net.n_nodes} nodes)", net))

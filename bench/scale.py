@@ -45,7 +45,7 @@ NETWORKS = {
 
 _CHILD = r"""
 import json, resource, sys, time
-from fleetwatch.io import load_network
+from fleetwatch.network import load_network
 from fleetwatch.params import Parameters
 from fleetwatch.sim import simulate
 

@@ -26,16 +26,16 @@ from fleetwatch._errors import (
 from fleetwatch._errors import (
     PlanningError as PlanningError,
 )
-from fleetwatch.eixample import eixample_network as eixample_network
+from fleetwatch._version import __version__ as __version__
 from fleetwatch.information import InformationModel as InformationModel
 from fleetwatch.information import beta_from_spec as beta_from_spec
-from fleetwatch.io import load_network as load_network
 from fleetwatch.network import NetworkSummary as NetworkSummary
 from fleetwatch.network import RoadNetwork as RoadNetwork
+from fleetwatch.network import ShortestPaths as ShortestPaths
+from fleetwatch.network import builtin_network as builtin_network
+from fleetwatch.network import eixample_network as eixample_network
+from fleetwatch.network import load_network as load_network
 from fleetwatch.params import Parameters as Parameters
-from fleetwatch.shortest_paths import ShortestPaths as ShortestPaths
-
-__version__ = "0.1.0"
 
 __all__ = [
     "ConfigError",
@@ -52,6 +52,7 @@ __all__ = [
     "ShortestPaths",
     "__version__",
     "beta_from_spec",
+    "builtin_network",
     "eixample_network",
     "load_network",
 ]

@@ -228,7 +228,6 @@ def beta_from_csv(network: RoadNetwork, path: str | Path) -> FloatArray:
     if "beta" not in cols or not ({"segment"} <= cols or {"u", "v"} <= cols):
         raise ConfigError(f"β file {p} needs columns 'segment,beta' or 'u,v,beta'")
     out = np.full(network.n_segments, np.nan)
-    id_to_index = {str(v): i for i, v in enumerate(network.node_ids)}
     for k, row in enumerate(rows, start=2):
         try:
             b = float(row["beta"])
@@ -237,7 +236,7 @@ def beta_from_csv(network: RoadNetwork, path: str | Path) -> FloatArray:
         if "segment" in cols:
             s = int(row["segment"])
         else:
-            iu, iv = id_to_index.get(row["u"].strip()), id_to_index.get(row["v"].strip())
+            iu, iv = network.index_of(row["u"]), network.index_of(row["v"])
             s = -1 if iu is None or iv is None else network.segment_between(iu, iv)
         if not 0 <= s < network.n_segments:
             raise ConfigError(f"β file {p} line {k}: no such segment in the network")

@@ -4,7 +4,7 @@ Units are in the names (``speed_mps``, ``comm_range_m``, ``..._pct_per_min``). L
 TOML file with :meth:`Parameters.from_toml`; sections and keys mirror the dataclasses::
 
     seed = 7
-    network = "eixample"
+    network = "barcelona-eixample"
 
     [fleet]
     n_drones = 30
@@ -182,7 +182,11 @@ class Parameters:
     """
 
     seed: int = _spec(0, lo=0, doc="seed of the run's random generator")
-    network: str = _spec("eixample", doc="network spec: eixample, a file, a folder or place:QUERY")
+    network: str = _spec(
+        "barcelona-eixample",
+        doc="network spec: barcelona-eixample (real), barcelona-city (real), eixample (synthetic), "
+        "a file, a folder or place:QUERY",
+    )
     fleet: FleetParams = field(default_factory=FleetParams)
     demand: DemandParams = field(default_factory=DemandParams)
     planning: PlanningParams = field(default_factory=PlanningParams)

@@ -41,6 +41,6 @@ def tiny_seeded(request: pytest.FixtureRequest) -> PlanningInstance:
 @pytest.fixture(scope="session")
 def eixample_cluster2() -> PlanningInstance:
     """A two-drone cluster on the synthetic Eixample (seed 7)."""
-    from fleetwatch.eixample import eixample_network
+    from fleetwatch.network import eixample_network
 
     return random_cluster_instance(eixample_network(), np.random.default_rng(7), k=2)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fleetwatch._errors import ConfigError
-from fleetwatch.eixample import eixample_network
+from fleetwatch.network import eixample_network
 from fleetwatch.planner.examples import random_cluster_instance, tiny_grid_instance
 from fleetwatch.planner.instance import PlanningInstance
 

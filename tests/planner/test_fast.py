@@ -8,9 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fleetwatch.eixample import eixample_network
 from fleetwatch.information import InformationModel
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network import RoadNetwork, eixample_network
 from fleetwatch.planner import (
     PlannerOptions,
     PlanningInstance,

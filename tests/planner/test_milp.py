@@ -7,9 +7,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from fleetwatch.eixample import eixample_network
 from fleetwatch.information import InformationModel
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network import RoadNetwork, eixample_network
 from fleetwatch.planner import PlannerOptions, RouteStatus, plan, shortest_routes
 from fleetwatch.planner import milp as milp_mod
 from fleetwatch.planner._milp_model import build_model, prune

@@ -81,7 +81,7 @@ def test_components_and_join_trigger() -> None:
 
 def test_synthetic_trips_respect_the_length_band() -> None:
     """Synthetic orders: Poisson releases at the rate, trips within 1–3 km, seeded."""
-    from fleetwatch.eixample import eixample_network
+    from fleetwatch.network import eixample_network
 
     net = eixample_network()
     d = Parameters().demand

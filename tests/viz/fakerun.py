@@ -24,8 +24,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fleetwatch.information import InformationModel, beta_from_spec
-from fleetwatch.io import save_network_csv
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network import RoadNetwork, save_network_csv
 from fleetwatch.params import Parameters
 
 __all__ = ["grid_network", "write_fake_run"]
@@ -328,7 +327,7 @@ def write_fake_run(
         nodes_csv, _ = save_network_csv(net, root / "network")
         spec = str(nodes_csv)
     else:
-        from fleetwatch.eixample import eixample_network
+        from fleetwatch.network import eixample_network
 
         net, spec = eixample_network(), "eixample"
     params = Parameters().replace(

@@ -9,10 +9,15 @@ import textwrap
 import time
 from typing import Any
 
-__all__ = ["NETWORK_HELP", "add_network_option", "register"]
+__all__ = ["DEFAULT_NETWORK", "NETWORK_HELP", "add_network_option", "register"]
+
+DEFAULT_NETWORK = "barcelona-eixample"
+"""= :data:`fleetwatch.network.DEFAULT_NETWORK`, written out so that building the parser
+does not import numpy/scipy (a test checks the two agree)."""
 
 NETWORK_HELP = (
-    "road network: eixample (built-in, synthetic; default), a nodes/edges CSV pair "
+    "road network: barcelona-eixample (built-in, real; default), barcelona-city (built-in, "
+    "real), eixample or eixample-synthetic (built-in, synthetic grid), a nodes/edges CSV pair "
     "(either file, or the folder holding it), a .graphml or .osm file, or place:QUERY "
     "(OpenStreetMap, needs fleetwatch[osm])"
 )
@@ -20,7 +25,9 @@ NETWORK_HELP = (
 _INFO_EPILOG = """\
 examples:
   fleetwatch network info
-  fleetwatch network info --network ../shared/data/barcelona/eixample_edges.csv --json
+  fleetwatch network info --network eixample --json
+  fleetwatch network info --network barcelona-city
+  fleetwatch network info --network path/to/edges.csv
   fleetwatch network info --network city.graphml
   fleetwatch network info --network 'place:Eixample, Barcelona, Spain'
 
@@ -31,9 +38,8 @@ See docs/networks.md for the file formats.
 
 _PLOT_EPILOG = """\
 examples:
-  fleetwatch network plot --out eixample.png
-  fleetwatch network plot --network ../shared/data/barcelona/eixample_edges.csv \\
-      --beta street_class --out real-eixample.pdf
+  fleetwatch network plot --out barcelona-eixample.png
+  fleetwatch network plot --network eixample --beta street_class --out synthetic.pdf
   fleetwatch network plot --beta random --seed 7 --out random-beta.png
 
 β sources: uniform (same β everywhere), street_class (by street type/highway
@@ -42,8 +48,8 @@ class), random (seeded smooth random field), csv:PATH (segment,beta or u,v,beta)
 
 
 def add_network_option(parser: argparse.ArgumentParser) -> None:
-    """Add the shared ``--network SPEC`` option (default ``eixample``) to ``parser``."""
-    parser.add_argument("--network", metavar="SPEC", default="eixample", help=NETWORK_HELP)
+    """Add the shared ``--network SPEC`` option (default ``barcelona-eixample``) to ``parser``."""
+    parser.add_argument("--network", metavar="SPEC", default=DEFAULT_NETWORK, help=NETWORK_HELP)
 
 
 def register(subparsers: Any) -> None:
@@ -78,7 +84,8 @@ def register(subparsers: Any) -> None:
         help="draw a road network coloured by β",
         description=_wrap(
             "Draw a road network's segments coloured by their uncertainty growth density β "
-            "(information units per metre per second), with a colour bar; axes in km. "
+            "(information units per metre per second), with a colour bar; axes in metres "
+            "from the network's south-west corner. "
             "The output type follows the file name: .png or .pdf."
         ),
         epilog=_PLOT_EPILOG,
@@ -116,16 +123,17 @@ def network_info(spec: str) -> dict[str, Any]:
     Parameters
     ----------
     spec
-        A network spec (see :func:`fleetwatch.io.load_network`).
+        A network spec (see :func:`fleetwatch.network.load_network`).
 
     Returns
     -------
     dict
-        :meth:`RoadNetwork.summary` fields plus ``spec``, ``crs``, ``load_s``,
+        :meth:`RoadNetwork.summary` fields plus ``spec``, ``about`` (real or synthetic
+        for a built-in network, else the kind of source), ``crs``, ``load_s``,
         ``shortest_paths_s``, ``shortest_paths`` (``all-pairs`` or ``rows on demand``)
         and ``total_s``.
     """
-    from fleetwatch.io import load_network
+    from fleetwatch.network import BUILTIN_NETWORKS, load_network
 
     t0 = time.perf_counter()
     network = load_network(spec)
@@ -137,6 +145,7 @@ def network_info(spec: str) -> dict[str, Any]:
     out = network.summary().as_dict()
     out.update(
         spec=spec,
+        about=BUILTIN_NETWORKS.get(spec.strip().lower() or "barcelona-eixample", "loaded from " + spec),
         crs=network.crs,
         shortest_paths="all-pairs" if sp.dense else "rows on demand",
         load_s=round(t1 - t0, 4),
@@ -154,6 +163,7 @@ def run_info(args: argparse.Namespace) -> int:
         return 0
     lines = [
         f"network          {info['name']}",
+        f"about            {info['about']}",
         f"crs              {info['crs'] or 'unknown (planar metres)'}",
         f"nodes            {info['nodes']:,}",
         f"segments         {info['segments']:,}",
@@ -177,8 +187,8 @@ def run_plot(args: argparse.Namespace) -> int:
 
     from fleetwatch._errors import ConfigError
     from fleetwatch.information import beta_from_spec
-    from fleetwatch.io import load_network
-    from fleetwatch.plotting.network import FIGURE_SUFFIXES, plot_network
+    from fleetwatch.network import load_network
+    from fleetwatch.viz.network import FIGURE_SUFFIXES, plot_network
 
     out = Path(args.out)
     # Check the output name before the (possibly slow) load.

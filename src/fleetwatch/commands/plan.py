@@ -128,11 +128,11 @@ def _write_example(args: argparse.Namespace) -> int:
     if args.drones < 1:
         raise ConfigError(f"--drones must be ≥ 1, got {args.drones}")
     try:
-        from fleetwatch.io import load_network
+        from fleetwatch.network import load_network
 
         net = load_network(args.network)
     except ImportError:
-        from fleetwatch.eixample import eixample_network
+        from fleetwatch.network import eixample_network
 
         if args.network != "eixample":
             raise ConfigError("this build can only use --network eixample") from None

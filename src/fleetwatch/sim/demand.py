@@ -108,10 +108,9 @@ def orders_from_csv(network: RoadNetwork, path: str | Path, n_parcels: int) -> O
         rows = list(csv.DictReader(fh))
     if not rows or not {"origin", "destination", "release_s"} <= set(rows[0]):
         raise ConfigError(f"demand.od_csv: {p} needs a header origin,destination,release_s and rows")
-    index = {str(v): i for i, v in enumerate(network.node_ids)}
     o, d, t = [], [], []
     for k, row in enumerate(rows, start=2):
-        io, id_ = index.get(row["origin"].strip()), index.get(row["destination"].strip())
+        io, id_ = network.index_of(row["origin"]), network.index_of(row["destination"])
         if io is None or id_ is None:
             raise ConfigError(f"demand.od_csv: {p} line {k}: node id not in the network")
         if io == id_:

@@ -74,10 +74,9 @@ def charging_stations(network: RoadNetwork, fleet: FleetParams) -> IntArray:
         A given node id is not in the network.
     """
     if fleet.charging_station_nodes:
-        index = {str(v): i for i, v in enumerate(network.node_ids)}
         out = []
         for nid in fleet.charging_station_nodes:
-            i = index.get(str(nid))
+            i = network.index_of(nid)
             if i is None:
                 raise ConfigError(
                     f"fleet.charging_station_nodes: node id {nid} is not in the network; "

@@ -94,8 +94,8 @@ class StrategyResult:
 
 
 def load_run_network(spec: str) -> RoadNetwork:
-    """Load the network of a run from its spec (:func:`fleetwatch.io.load_network`)."""
-    from fleetwatch.io import load_network
+    """Load the network of a run from its spec (:func:`fleetwatch.network.load_network`)."""
+    from fleetwatch.network import load_network
 
     return load_network(spec)
 

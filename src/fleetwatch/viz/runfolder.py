@@ -429,7 +429,7 @@ class RunFolder:
         p = Path(spec).expanduser()
         if not p.is_absolute() and not p.exists() and (self.path / p).exists():
             spec = str(self.path / p)  # a path written relative to the run folder
-        from fleetwatch.io import load_network
+        from fleetwatch.network import load_network
 
         return load_network(spec)
 

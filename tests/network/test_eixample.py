@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from fleetwatch.eixample import eixample_network
+from fleetwatch.network import eixample_network
 
 
 def test_size_is_inside_the_papers_bands() -> None:

@@ -19,9 +19,9 @@ of the paper's size (805 nodes, 1,397 segments, 7.6 km², mean in+out degree 6.9
 
 Every crossing of two streets is an intersection node; crossings closer than 15 m are
 merged into one (as the city's own graph merges chamfered corners). The output is the
-same on every call; ``tests/test_eixample.py`` checks the size bands and determinism.
-For the real district, load ``eixample_nodes.csv``/``eixample_edges.csv`` (see
-``docs/networks.md``).
+same on every call; ``tests/network/test_eixample.py`` checks the size bands and
+determinism. Its spec names are ``eixample`` and ``eixample-synthetic``; the real
+district is the built-in ``barcelona-eixample`` (see ``docs/networks.md``).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import cKDTree
 
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network.graph import RoadNetwork
 
 __all__ = ["PITCH_M", "TARGET_NODES", "eixample_network"]
 

@@ -1,4 +1,4 @@
-"""Shortest paths on a :class:`~fleetwatch.network.RoadNetwork`.
+"""Shortest paths over a road network's sparse, symmetric length matrix.
 
 The paper computes all-pairs shortest paths with Floyd–Warshall. We use Dijkstra from
 ``scipy.sparse.csgraph`` (same distances, far faster on sparse road graphs):
@@ -10,19 +10,22 @@ The paper computes all-pairs shortest paths with Floyd–Warshall. We use Dijkst
 
 Segments are undirected, so ``d(i, j) == d(j, i)`` and the row of ``j`` also gives
 distances *to* ``j``.
+
+The engine sees only the length matrix (:attr:`RoadNetwork.length_matrix`), so this
+module imports nothing of :mod:`fleetwatch.network.graph`; build one with
+``ShortestPaths(network.length_matrix)`` or use the network's cached
+:attr:`RoadNetwork.shortest_paths`.
 """
 
 from __future__ import annotations
 
 from collections import OrderedDict
-from typing import TYPE_CHECKING
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
+from scipy import sparse
 from scipy.sparse import csgraph
-
-if TYPE_CHECKING:
-    from fleetwatch.network import RoadNetwork
 
 __all__ = ["ShortestPaths"]
 
@@ -35,8 +38,9 @@ class ShortestPaths:
 
     Parameters
     ----------
-    network
-        The road network.
+    lengths
+        ``(n, n)`` sparse matrix of segment lengths in metres (symmetric; an implicit
+        zero means "no segment"), e.g. :attr:`RoadNetwork.length_matrix`.
     dense_max_nodes
         Keep all-pairs matrices when the network has at most this many nodes.
     cache_bytes
@@ -45,14 +49,17 @@ class ShortestPaths:
 
     def __init__(
         self,
-        network: RoadNetwork,
+        lengths: Any,
         *,
         dense_max_nodes: int = 3000,
         cache_bytes: int = 256 * 2**20,
     ) -> None:
-        self._net = network
-        self._graph = network.length_matrix
-        n = network.n_nodes
+        graph = sparse.csr_matrix(lengths)
+        if graph.shape[0] != graph.shape[1]:
+            raise ValueError(f"the length matrix must be square, not {graph.shape}")
+        self._graph = graph
+        n = int(graph.shape[0])
+        self._n = n
         self.dense = n <= dense_max_nodes
         self._rows: OrderedDict[int, tuple[FloatArray, npt.NDArray[np.int32]]] = OrderedDict()
         self._max_rows = max(16, cache_bytes // max(1, n * 12))
@@ -69,7 +76,7 @@ class ShortestPaths:
     @property
     def n_nodes(self) -> int:
         """Number of nodes of the network."""
-        return self._net.n_nodes
+        return self._n
 
     def _row(self, source: int) -> tuple[FloatArray, npt.NDArray[np.int32]]:
         if self._dist is not None and self._pred is not None:
@@ -132,8 +139,3 @@ class ShortestPaths:
             cur = int(pred[cur])
             out.append(cur)
         return np.array(out[::-1], dtype=np.int64)
-
-    def path_arcs(self, i: int, j: int) -> IntArray:
-        """Arc sequence of :meth:`path` (empty when ``i == j``)."""
-        p = self.path(i, j)
-        return self._net.arcs_between(p[:-1], p[1:])

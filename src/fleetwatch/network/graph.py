@@ -12,11 +12,10 @@ input (see its docstring), or load one with :func:`fleetwatch.load_network`.
 
 from __future__ import annotations
 
-import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -24,10 +23,10 @@ from scipy import sparse
 from scipy.sparse import csgraph
 from scipy.spatial import ConvexHull, cKDTree
 
-from fleetwatch._errors import NetworkError, NetworkWarning
-
-if TYPE_CHECKING:
-    from fleetwatch.shortest_paths import ShortestPaths
+from fleetwatch._errors import NetworkError
+from fleetwatch.network._validate import py_scalar as _py
+from fleetwatch.network._validate import validate_edges
+from fleetwatch.network.paths import ShortestPaths
 
 __all__ = ["NetworkSummary", "RoadNetwork"]
 
@@ -138,119 +137,15 @@ class RoadNetwork:
         RoadNetwork
             The validated network.
         """
-        where = source or name
-        ids = np.asarray(node_ids)
-        coords = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        if ids.shape[0] != coords.shape[0]:
-            raise NetworkError(f"{where}: {ids.shape[0]} node ids but {coords.shape[0]} coordinates")
-        if ids.shape[0] == 0:
-            raise NetworkError(f"{where}: the network has no nodes; give a file with at least one edge")
-        if not np.all(np.isfinite(coords)):
-            bad = ids[~np.all(np.isfinite(coords), axis=1)][0]
-            raise NetworkError(f"{where}: node {_py(bad)!r} has a non-finite coordinate; fix its x/y")
-        uniq, first = np.unique(ids, return_index=True)
-        if uniq.shape[0] != ids.shape[0]:
-            dup = ids[np.setdiff1d(np.arange(ids.shape[0]), first)][0]
-            raise NetworkError(f"{where}: node id {_py(dup)!r} appears twice; node ids must be unique")
-
-        eu = np.asarray(edge_u)
-        ev = np.asarray(edge_v)
-        lengths = np.asarray(length_m, dtype=np.float64)
-        if not (eu.shape == ev.shape == lengths.shape):
-            raise NetworkError(f"{where}: edge columns have different lengths")
-        if eu.shape[0] == 0:
-            raise NetworkError(f"{where}: the network has no edges; give a file with at least one edge")
-        # Map identifiers to indices; unknown identifiers are an error.
-        order = np.argsort(ids, kind="stable")
-        sorted_ids = ids[order]
-        iu = _lookup(sorted_ids, order, eu)
-        iv = _lookup(sorted_ids, order, ev)
-        for arr, ends in ((iu, eu), (iv, ev)):
-            if np.any(arr < 0):
-                bad = ends[arr < 0][0]
-                raise NetworkError(
-                    f"{where}: an edge names unknown node {_py(bad)!r}; add it to the nodes table "
-                    "or remove the edge"
-                )
-        if not np.all(np.isfinite(lengths)) or np.any(lengths <= 0):
-            k = int(np.flatnonzero(~np.isfinite(lengths) | (lengths <= 0))[0])
-            raise NetworkError(
-                f"{where}: edge {_py(eu[k])!r}-{_py(ev[k])!r} has length {float(lengths[k])!r}; "
-                "lengths must be finite and positive (metres)"
-            )
-
-        attrs_in = {k: np.asarray(v) for k, v in (seg_attrs or {}).items()}
-        for key, v in attrs_in.items():
-            if v.shape[0] != eu.shape[0]:
-                raise NetworkError(f"{where}: edge attribute {key!r} has the wrong length")
-
-        keep = iu != iv
-        n_loops = int((~keep).sum())
-        if not keep.any():
-            raise NetworkError(
-                f"{where}: every edge is a self-loop, so there is no road to fly; "
-                "check the edge table's u/v columns"
-            )
-        a = np.minimum(iu, iv)[keep]
-        b = np.maximum(iu, iv)[keep]
-        lengths = lengths[keep]
-        attrs = {k: v[keep] for k, v in attrs_in.items()}
-        # Collapse duplicates: sort by (a, b, length) and keep the first of each pair.
-        order_e = np.lexsort((lengths, b, a))
-        a, b, lengths = a[order_e], b[order_e], lengths[order_e]
-        attrs = {k: v[order_e] for k, v in attrs.items()}
-        first_e = np.ones(a.shape[0], dtype=bool)
-        first_e[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
-        n_dups = int((~first_e).sum())
-        a, b, lengths = a[first_e], b[first_e], lengths[first_e]
-        attrs = {k: v[first_e] for k, v in attrs.items()}
-        repairs = []
-        if n_loops:
-            repairs.append(f"dropped {n_loops} self-loop(s)")
-        if n_dups:
-            repairs.append(f"collapsed {n_dups} duplicate segment(s) (kept the shortest)")
-
-        n = ids.shape[0]
-        adj = sparse.coo_matrix((np.ones(a.shape[0]), (a, b)), shape=(n, n)).tocsr()
-        n_comp, labels = csgraph.connected_components(adj, directed=False)
-        # Isolated nodes (no edge at all) are not kept either.
-        used = np.zeros(n, dtype=bool)
-        used[a] = True
-        used[b] = True
-        if n_comp > 1:
-            sizes = np.bincount(labels[a], minlength=n_comp)
-            biggest = int(np.argmax(sizes))
-            keep_nodes = labels == biggest
-            n_real = int(np.unique(labels[used]).shape[0])
-            if n_real > 1:
-                repairs.append(
-                    f"the graph has {n_real} connected components; kept the largest "
-                    f"({int(keep_nodes.sum())} of {int(used.sum())} nodes)"
-                )
-        else:
-            keep_nodes = used
-        keep_nodes &= used
-        if repairs:
-            warnings.warn(f"{where}: " + "; ".join(repairs), NetworkWarning, stacklevel=2)
-
-        new_index = np.full(n, -1, dtype=np.int64)
-        new_index[keep_nodes] = np.arange(int(keep_nodes.sum()))
-        seg_keep = keep_nodes[a]
-        su = new_index[a[seg_keep]]
-        sv = new_index[b[seg_keep]]
-        seg_len = lengths[seg_keep]
-        attrs = {k: v[seg_keep] for k, v in attrs.items()}
-        # Canonical segment order: by (u, v).
-        order_s = np.lexsort((sv, su))
-        nattrs = {k: np.asarray(v)[keep_nodes] for k, v in (node_attrs or {}).items()}
+        v = validate_edges(node_ids, xy, (edge_u, edge_v, length_m), seg_attrs, node_attrs, source or name)
         return cls(
-            xy=coords[keep_nodes].copy(),
-            seg_u=su[order_s].astype(np.int64),
-            seg_v=sv[order_s].astype(np.int64),
-            seg_length_m=seg_len[order_s].astype(np.float64),
-            node_ids=ids[keep_nodes],
-            seg_attrs={k: v[order_s] for k, v in attrs.items()},
-            node_attrs=nattrs,
+            xy=v.xy,
+            seg_u=v.seg_u,
+            seg_v=v.seg_v,
+            seg_length_m=v.seg_length_m,
+            node_ids=v.node_ids,
+            seg_attrs=v.seg_attrs,
+            node_attrs=v.node_attrs,
             name=name,
             crs=crs,
         )
@@ -312,6 +207,18 @@ class RoadNetwork:
         """Number of directed arcs (two per segment)."""
         return 2 * self.n_segments
 
+    @cached_property
+    def _index_by_id(self) -> dict[str, int]:
+        return {str(v): i for i, v in enumerate(self.node_ids.tolist())}
+
+    def index_of(self, node_id: Any) -> int | None:
+        """Internal index of the node with original identifier ``node_id``, ``None`` if absent.
+
+        Identifiers compare as text, so ``"42"`` and ``42`` name the same node (files
+        and TOML give identifiers as either).
+        """
+        return self._index_by_id.get(str(node_id).strip())
+
     # ------------------------------------------------------------------ arcs
     @cached_property
     def arc_tail(self) -> IntArray:
@@ -349,14 +256,9 @@ class RoadNetwork:
         m.sort_indices()
         return m
 
-    @property
-    def out_indptr(self) -> IntArray:
-        """CSR row pointer: arcs out of node ``i`` are ``out_arcs[out_indptr[i]:out_indptr[i+1]]``."""
-        return np.asarray(self._out_csr.indptr, dtype=np.int64)
-
     @cached_property
     def out_arcs(self) -> IntArray:
-        """Arc indices grouped by tail node (see :attr:`out_indptr`)."""
+        """Arc indices grouped by tail node (those of node ``i`` are :meth:`arcs_out_of` ``(i)``)."""
         return np.asarray(self._out_csr.data, dtype=np.int64) - 1
 
     def arcs_out_of(self, node: int) -> IntArray:
@@ -443,9 +345,12 @@ class RoadNetwork:
     @cached_property
     def shortest_paths(self) -> ShortestPaths:
         """Shortest-path engine of this network (all-pairs or cached rows by size)."""
-        from fleetwatch.shortest_paths import ShortestPaths
+        return ShortestPaths(self.length_matrix)
 
-        return ShortestPaths(self)
+    def path_arcs(self, i: int, j: int) -> IntArray:
+        """Arc sequence of the shortest path from ``i`` to ``j`` (empty when ``i == j``)."""
+        p = self.shortest_paths.path(i, j)
+        return self.arcs_between(p[:-1], p[1:])
 
     # ------------------------------------------------------------------ summary
     def summary(self) -> NetworkSummary:
@@ -489,19 +394,3 @@ class RoadNetwork:
             attrs = {k: _py(v[s]) for k, v in self.seg_attrs.items()}
             g.add_edge(int(self.seg_u[s]), int(self.seg_v[s]), length=float(self.seg_length_m[s]), **attrs)
         return g
-
-
-def _py(value: Any) -> Any:
-    """Numpy scalar → plain Python value (for networkx/JSON)."""
-    return value.item() if isinstance(value, np.generic) else value
-
-
-def _lookup(sorted_ids: npt.NDArray[Any], order: IntArray, query: npt.NDArray[Any]) -> IntArray:
-    """Indices of ``query`` identifiers in the node table, ``-1`` where absent."""
-    try:
-        pos = np.searchsorted(sorted_ids, query)
-    except TypeError:  # mixed types (e.g. str ids vs int edges): compare as strings
-        return _lookup(sorted_ids.astype(str), order, query.astype(str))
-    pos = np.clip(pos, 0, sorted_ids.shape[0] - 1)
-    found = sorted_ids[pos] == query
-    return np.where(found, order[pos], -1).astype(np.int64)

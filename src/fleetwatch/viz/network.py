@@ -1,4 +1,8 @@
-"""Draw a road network with its segments coloured by β (uncertainty growth density)."""
+"""Draw a road network with its segments coloured by β (uncertainty growth density).
+
+The map follows the convention of every fleetwatch figure (:mod:`fleetwatch.viz._draw`,
+``docs/figures.md``): metres from the network's south-west corner, equal aspect.
+"""
 
 from __future__ import annotations
 
@@ -10,6 +14,7 @@ import numpy.typing as npt
 
 from fleetwatch._errors import ConfigError
 from fleetwatch.network import RoadNetwork
+from fleetwatch.viz._draw import map_axes, network_collection, new_figure
 
 __all__ = ["FIGURE_SUFFIXES", "plot_network"]
 
@@ -32,15 +37,16 @@ def plot_network(
     Parameters
     ----------
     network
-        The road network (coordinates in metres; the axes show kilometres).
+        The road network (coordinates in metres; the axes show metres from its
+        south-west corner).
     beta
         β per segment (information units per metre per second); ``None`` draws the
         default uniform β (:data:`fleetwatch.information.DEFAULT_BETA`).
     out
         If given, save the figure there: ``.png`` (150 dpi) or ``.pdf``.
     ax
-        A matplotlib Axes to draw into; default: a new figure (Agg canvas, no
-        pyplot state, so it works without a display).
+        A matplotlib Axes to draw into; default: a new figure (no pyplot state, so it
+        works without a display).
     title
         Figure title; default: the network's name and size.
 
@@ -70,34 +76,22 @@ def plot_network(
                 f"β has {values.shape[0]} values but the network has {network.n_segments} segments"
             )
 
-    # Lazy imports: matplotlib costs ~0.3 s and is only needed here.
-    from matplotlib.collections import LineCollection
-    from matplotlib.figure import Figure
-
     if ax is None:
-        fig = Figure(figsize=(8.0, 6.5), layout="constrained")
-        from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-        FigureCanvasAgg(fig)  # attaches itself to fig; no pyplot, no GUI backend
+        fig = new_figure(8.0, 6.5)
         ax = fig.add_subplot()
     else:
         fig = ax.figure
 
-    xy_km = network.xy / 1000.0
-    segments = np.stack([xy_km[network.seg_u], xy_km[network.seg_v]], axis=1)
     lo, hi = float(values.min()), float(values.max())
     if hi <= lo:  # uniform β: give the colour scale a visible width around the value
         pad = abs(lo) * 0.05 or 1e-6
         lo, hi = lo - pad, hi + pad
-    lines = LineCollection(list(segments), cmap="viridis", linewidths=1.2, capstyle="round")
+    lines = network_collection(network, colors=None, linewidths=1.2)
+    lines.set_cmap("viridis")
     lines.set_array(values)
     lines.set_clim(lo, hi)
     ax.add_collection(lines)
-    ax.autoscale_view()
-    ax.set_aspect("equal", adjustable="datalim")
-    crs = f", {network.crs}" if network.crs else ""
-    ax.set_xlabel(f"x (km{crs})")
-    ax.set_ylabel(f"y (km{crs})")
+    map_axes(ax, network)
     ax.set_title(
         title
         if title is not None

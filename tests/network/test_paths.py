@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from fleetwatch import RoadNetwork
-from fleetwatch.shortest_paths import ShortestPaths
+from fleetwatch.network import ShortestPaths
 from tests.conftest import grid_network
 
 
@@ -26,7 +26,7 @@ def test_path_to_self(square_with_diagonal: RoadNetwork) -> None:
     sp = square_with_diagonal.shortest_paths
     assert list(sp.path(3, 3)) == [3]
     assert sp.dist_m(3, 3) == 0.0
-    assert sp.path_arcs(3, 3).size == 0
+    assert square_with_diagonal.path_arcs(3, 3).size == 0
 
 
 def test_grid_paths_are_manhattan(grid3: RoadNetwork) -> None:
@@ -35,15 +35,15 @@ def test_grid_paths_are_manhattan(grid3: RoadNetwork) -> None:
     p = sp.path(0, 8)
     assert p[0] == 0 and p[-1] == 8 and len(p) == 5
     assert grid3.path_length_m(p) == pytest.approx(400.0)
-    arcs = sp.path_arcs(0, 8)
+    arcs = grid3.path_arcs(0, 8)
     assert np.all(grid3.arc_tail[arcs] == p[:-1])
 
 
 def test_on_demand_rows_match_dense() -> None:
     """The per-source cached engine gives the same distances and path lengths as all-pairs."""
     net = grid_network(6, 7, pitch=50.0)
-    dense = ShortestPaths(net)
-    lazy = ShortestPaths(net, dense_max_nodes=10, cache_bytes=1)
+    dense = ShortestPaths(net.length_matrix)
+    lazy = ShortestPaths(net.length_matrix, dense_max_nodes=10, cache_bytes=1)
     assert dense.dense and not lazy.dense
     for i in (0, 5, 17, 41):
         np.testing.assert_allclose(lazy.row_m(i), dense.row_m(i))
@@ -67,3 +67,24 @@ def test_against_networkx_on_irregular_graph() -> None:
     row = net.shortest_paths.row_m(0)
     for node, d in ref.items():
         assert row[node] == pytest.approx(d)
+
+
+def test_paths_module_does_not_import_the_graph_module() -> None:
+    """paths.py stands on the sparse matrix alone: no import of fleetwatch.network.graph."""
+    import ast
+    import inspect
+
+    import fleetwatch.network.paths as paths
+
+    tree = ast.parse(inspect.getsource(paths))
+    imported = {n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)}
+    imported |= {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
+    assert not any(m and m.startswith("fleetwatch") for m in imported), imported
+
+
+def test_non_square_matrix_is_refused() -> None:
+    """A length matrix that is not square cannot be a graph."""
+    from scipy import sparse
+
+    with pytest.raises(ValueError, match="square"):
+        ShortestPaths(sparse.csr_matrix((3, 4)))

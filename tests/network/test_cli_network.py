@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 from fleetwatch.cli import main
-from fleetwatch.io import load_network
+from fleetwatch.network import load_network
+from tests.conftest import BARCELONA
 
-DATA = Path(__file__).resolve().parent / "data"
-BARCELONA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "barcelona"
+DATA = Path(__file__).resolve().parents[1] / "data"
 NODES = "id,x,y\n1,0,0\n2,100,0\n3,100,100\n"
 
 
@@ -198,7 +198,7 @@ def test_plot_structure(tmp_path: Path) -> None:
     from matplotlib.collections import LineCollection
 
     from fleetwatch.information import beta_from_spec
-    from fleetwatch.plotting import plot_network
+    from fleetwatch.viz.network import plot_network
 
     net = load_network(str(DATA / "tiny_edges.csv"))
     beta = beta_from_spec(net, "street_class")
@@ -208,12 +208,13 @@ def test_plot_structure(tmp_path: Path) -> None:
     assert len(lines) == 1
     assert len(lines[0].get_segments()) == net.n_segments
     np.testing.assert_array_equal(lines[0].get_array(), beta)
-    # First segment's drawn ends are its nodes' coordinates in km.
-    np.testing.assert_allclose(lines[0].get_segments()[0], net.xy[[net.seg_u[0], net.seg_v[0]]] / 1000)
+    # The map convention of every figure: metres from the south-west corner.
+    corner = net.xy.min(axis=0)
+    np.testing.assert_allclose(lines[0].get_segments()[0], net.xy[[net.seg_u[0], net.seg_v[0]]] - corner)
     assert lines[0].colorbar is not None
     assert "per m per s" in lines[0].colorbar.ax.get_ylabel()
     assert ax.get_aspect() == 1.0
-    assert "km" in ax.get_xlabel()
+    assert "m from the south-west corner" in ax.get_xlabel()
 
 
 def test_plot_cli_png_is_not_blank(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -253,7 +254,7 @@ def test_plot_cli_pdf(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
 def test_plot_rejects_wrong_beta_length() -> None:
     """plot_network refuses a β array of the wrong length."""
     from fleetwatch._errors import ConfigError
-    from fleetwatch.plotting import plot_network
+    from fleetwatch.viz.network import plot_network
 
     net = load_network(str(DATA / "tiny_edges.csv"))
     with pytest.raises(ConfigError, match="β has 2 values but the network has 7 segments"):

@@ -1,4 +1,4 @@
-"""Tests of fleetwatch.io: network sources, writers and their error messages."""
+"""Tests of fleetwatch.network.io: network sources, writers and their error messages."""
 
 from __future__ import annotations
 
@@ -11,16 +11,17 @@ import numpy as np
 import pytest
 
 from fleetwatch._errors import MissingExtraError, NetworkError, NetworkWarning
-from fleetwatch.io import (
+from fleetwatch.network import (
+    RoadNetwork,
     load_network,
     network_from_networkx,
     place_cache_path,
     save_network_csv,
     save_network_graphml,
 )
-from fleetwatch.network import RoadNetwork
+from tests.conftest import BARCELONA
 
-DATA = Path(__file__).resolve().parent / "data"
+DATA = Path(__file__).resolve().parents[1] / "data"
 TINY_EDGES = DATA / "tiny_edges.csv"
 TINY_OSM = DATA / "tiny.osm"
 
@@ -154,7 +155,7 @@ def test_csv_round_trip(tmp_path: Path) -> None:
 
 def test_real_eixample_csv_round_trip(tmp_path: Path) -> None:
     """The real Eixample files survive a CSV and a GraphML round trip unchanged."""
-    src = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "barcelona"
+    src = BARCELONA
     if not (src / "eixample_edges.csv").is_file():
         pytest.skip("real Barcelona data not present")
     net = load_network(str(src / "eixample_edges.csv"))
@@ -393,7 +394,7 @@ def test_missing_files_and_unknown_spec(tmp_path: Path) -> None:
         load_network(str(tmp_path / "none.graphml"))
     with pytest.raises(NetworkError, match=r"network file .*empty.osm is empty"):
         load_network(str(_write(tmp_path / "empty.osm", "")))
-    with pytest.raises(NetworkError, match=r"unknown network spec 'manhattan'; use eixample"):
+    with pytest.raises(NetworkError, match=r"unknown network spec 'manhattan'; use barcelona-eixample, barcelona-city, eixample"):
         load_network("manhattan")
     with pytest.raises(NetworkError, match="place: needs a query"):
         load_network("place:  ")
@@ -412,8 +413,8 @@ def test_disconnected_csv_keeps_largest_component(tmp_path: Path) -> None:
 
 
 def test_eixample_spec_is_the_builtin() -> None:
-    """``eixample`` (and the empty spec) give the built-in synthetic network."""
+    """``eixample`` and ``eixample-synthetic`` give the built-in synthetic network."""
     net = load_network("eixample")
     assert net.name.startswith("eixample")
-    assert load_network("").n_nodes == net.n_nodes
+    assert load_network(" Eixample-Synthetic ") is net
     assert math.isclose(net.summary().mean_degree_in_out, 6.9, abs_tol=0.3)
