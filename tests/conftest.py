@@ -2,15 +2,27 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from fleetwatch.network import RoadNetwork
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 BARCELONA = SHARED_DATA / "barcelona"
+
+# Property tests: a short "ci" profile by default; HYPOTHESIS_PROFILE=soak for a long run.
+# No deadline: example times vary with the load of a shared machine, not with the code.
+settings.register_profile(
+    "ci", max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], print_blob=True
+)
+settings.register_profile(
+    "soak", max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow], print_blob=True
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 def grid_network(rows: int, cols: int, pitch: float = 100.0) -> RoadNetwork:

@@ -274,6 +274,42 @@ def test_osm_xml_is_simplified_and_projected() -> None:
     assert net.summary().components == 1
 
 
+_BUILDING_ONLY = """<?xml version="1.0" encoding="UTF-8"?>
+<osm version="0.6" generator="hand">
+  <node id="1" lat="41.3900" lon="2.1700"/>
+  <node id="2" lat="41.3900" lon="2.1710"/>
+  <node id="3" lat="41.3910" lon="2.1710"/>
+  <way id="10">
+    <nd ref="1"/><nd ref="2"/><nd ref="3"/><nd ref="1"/>
+    <tag k="building" v="yes"/>
+  </way>
+</osm>
+"""
+
+
+def test_osm_without_highway_ways_is_an_error(tmp_path: Path) -> None:
+    """A .osm file whose only way is a building is no road network: one-line NetworkError."""
+    pytest.importorskip("osmnx")
+    path = _write(tmp_path / "house.osm", _BUILDING_ONLY)
+    with pytest.raises(NetworkError, match=r"^no highway ways in .*house\.osm") as exc:
+        load_network(str(path))
+    assert "\n" not in str(exc.value)
+
+
+def test_osm_buildings_beside_roads_are_not_roads(tmp_path: Path) -> None:
+    """Non-highway ways of a .osm file (a building next to the roads) are left out."""
+    pytest.importorskip("osmnx")
+    text = TINY_OSM.read_text(encoding="utf-8")
+    extra = """  <node id="900" lat="41.3900" lon="2.1690"/>
+  <node id="901" lat="41.3905" lon="2.1690"/>
+  <way id="90"><nd ref="100"/><nd ref="900"/><nd ref="901"/><nd ref="100"/>
+    <tag k="building" v="yes"/></way>
+</osm>"""
+    path = _write(tmp_path / "with-house.osm", text.replace("</osm>", extra))
+    net = load_network(str(path))
+    assert (net.n_nodes, net.n_segments) == (7, 10)
+
+
 def test_osm_without_osmnx_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without osmnx, a .osm file raises MissingExtraError with the pip command."""
     monkeypatch.setitem(sys.modules, "osmnx", None)
@@ -394,7 +430,10 @@ def test_missing_files_and_unknown_spec(tmp_path: Path) -> None:
         load_network(str(tmp_path / "none.graphml"))
     with pytest.raises(NetworkError, match=r"network file .*empty.osm is empty"):
         load_network(str(_write(tmp_path / "empty.osm", "")))
-    with pytest.raises(NetworkError, match=r"unknown network spec 'manhattan'; use barcelona-eixample, barcelona-city, eixample"):
+    with pytest.raises(
+        NetworkError,
+        match=r"unknown network spec 'manhattan'; use barcelona-eixample, barcelona-city, eixample",
+    ):
         load_network("manhattan")
     with pytest.raises(NetworkError, match="place: needs a query"):
         load_network("place:  ")

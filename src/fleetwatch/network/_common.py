@@ -59,10 +59,10 @@ def infer_column(values: Sequence[Any]) -> npt.NDArray[Any]:
     texts = ["" if v is None else str(v) for v in values]
     for kind in (int, float):
         try:
-            conv = [kind(t) for t in texts]
+            # int64 overflow (a 20-digit id) surfaces in np.array, not in int().
+            return np.array([kind(t) for t in texts], dtype=np.int64 if kind is int else np.float64)
         except (ValueError, OverflowError):
             continue
-        return np.array(conv, dtype=np.int64 if kind is int else np.float64)
     return np.array(texts, dtype=object)
 
 
