@@ -117,7 +117,7 @@ def test_cli_run_writes_folder_and_prints_table(tmp_path: Path, capsys: pytest.C
     printed = capsys.readouterr().out
     assert "Table I" in printed and "Centralized" in printed
     params = Parameters.from_toml(out / "config.toml")
-    assert params.fleet.n_drones == 3 and params.seed == 2 and params.network == "eixample"
+    assert params.fleet.n_drones == 3 and params.seed == 2 and params.network == "barcelona-eixample"
     again = recompute_metrics(out / "decentralized")  # network rebuilt from the config
     reported = json.loads((out / "decentralized" / "metrics.json").read_text())
     assert again["total_info_gain"] == pytest.approx(reported["total_info_gain"], rel=1e-9)

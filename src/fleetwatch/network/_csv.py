@@ -129,7 +129,8 @@ def _read_table(path: Path, required: Sequence[Sequence[str]], what: str) -> tup
         raise NetworkError(
             f"{what} file {path} is empty; it needs a header line ({columns}) and one row per {what[:-1]}"
         )
-    header = [c.strip().lower() for c in numbered[0][1]]
+    # Header names go into messages: keep them on one line (a quoted name may hold a newline).
+    header = [" ".join(c.split()).lower() for c in numbered[0][1]]
     for group in required:
         if not any(alias in header for alias in group):
             raise NetworkError(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
@@ -10,7 +11,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch._errors import NetworkError
+from fleetwatch._errors import NetworkError, NetworkWarning
 from fleetwatch.network._common import (
     crs_text,
     first_line,
@@ -49,11 +50,17 @@ def load_graphml(path: Path) -> RoadNetwork:
     import networkx as nx
 
     try:
-        g = nx.read_graphml(path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            g = nx.read_graphml(path)
     except Exception as exc:  # ElementTree ParseError, NetworkXError, KeyError …
         raise NetworkError(
             f"{path} is not a readable GraphML file ({first_line(exc)}); fix or re-export it"
         ) from None
+    # networkx warns about odd but readable files (a key without a type); say which file,
+    # on one line, as a fleetwatch warning.
+    for w in caught:
+        warnings.warn(f"{path}: {first_line(Exception(w.message))}", NetworkWarning, stacklevel=3)
     name = str(g.graph.get("name") or path.name.removesuffix(".graphml"))
     return network_from_networkx(g, name=name, source=str(path))
 
