@@ -138,3 +138,37 @@ def test_grid_builder_counts_and_positions() -> None:
     assert tuple(net.xy[6]) == (10.0 + 2 * 50.0, 20.0 + 1 * 50.0)
     assert net.segment_between(5, 6) >= 0 and net.segment_between(5, 9) >= 0
     assert net.segment_between(3, 4) == -1  # end of row 0 to start of row 1
+
+
+def test_index_of_maps_original_ids(square_with_diagonal: RoadNetwork) -> None:
+    """index_of maps an original node id (int or its text) to the internal index, else None."""
+    net = square_with_diagonal
+    for i, nid in enumerate(net.node_ids.tolist()):
+        assert net.index_of(nid) == i
+        assert net.index_of(f" {nid} ") == i
+    assert net.index_of(99) is None
+    assert net.index_of("x") is None
+
+
+def test_invariant_checker_sees_broken_networks(grid3: RoadNetwork) -> None:
+    """invariant_violations is empty for a validated network and names each broken promise."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from fleetwatch.network._validate import invariant_violations
+
+    assert invariant_violations(grid3) == []
+    bad_length = replace(grid3, seg_length_m=np.where(np.arange(grid3.n_segments) == 0, -1.0, 100.0))
+    assert invariant_violations(bad_length) == ["segment lengths not finite and positive"]
+    swapped = replace(grid3, seg_u=grid3.seg_v.copy(), seg_v=grid3.seg_u.copy())
+    assert "segment ends not 0 <= u < v < n_nodes" in invariant_violations(swapped)
+    dup = replace(
+        grid3,
+        seg_u=np.append(grid3.seg_u, grid3.seg_u[0]),
+        seg_v=np.append(grid3.seg_v, grid3.seg_v[0]),
+        seg_length_m=np.append(grid3.seg_length_m, 50.0),
+    )
+    assert "duplicate segments" in invariant_violations(dup)
+    cut = replace(grid3, seg_u=grid3.seg_u[:1], seg_v=grid3.seg_v[:1], seg_length_m=grid3.seg_length_m[:1])
+    assert {"isolated nodes", "more than one connected component"} <= set(invariant_violations(cut))
