@@ -24,4 +24,4 @@ def test_version_comes_from_metadata_or_the_source_tree_constant() -> None:
 def test_source_tree_constant_matches_pyproject() -> None:
     """The fallback constant is pyproject's version (the one place to bump, with it)."""
     project = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))["project"]
-    assert _version._SOURCE_TREE_VERSION == project["version"]
+    assert project["version"] == _version._SOURCE_TREE_VERSION

@@ -119,6 +119,9 @@ class RoadNetwork:
         - if the graph is disconnected, only the largest component is kept (warning);
         - a graph with no segment left is an error.
 
+        The checks and repairs are the small functions of
+        :mod:`fleetwatch.network._validate`.
+
         Parameters
         ----------
         node_ids, xy
