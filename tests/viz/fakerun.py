@@ -27,8 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from fleetwatch.information import InformationModel, information_for
-from fleetwatch.io import save_network_csv
-from fleetwatch.network import RoadNetwork
+from fleetwatch.network import RoadNetwork, save_network_csv
 from fleetwatch.params import FleetParams, Parameters
 from fleetwatch.runfolder import TABLES, metrics_from_logs, write_run
 
@@ -342,7 +341,7 @@ def write_fake_run(
         nodes_csv, _ = save_network_csv(net, root / "network")
         spec = str(nodes_csv)
     else:
-        from fleetwatch.eixample import eixample_network
+        from fleetwatch.network import eixample_network
 
         net, spec = eixample_network(), "eixample"
     params = Parameters().replace(

@@ -74,7 +74,7 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
     if network is not None:
         net = network
     else:
-        from fleetwatch.io import load_network
+        from fleetwatch.network import load_network
 
         net = load_network(params.network)
     info = information_for(net, params)
