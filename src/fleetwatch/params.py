@@ -32,6 +32,9 @@ from pathlib import Path
 from typing import Any, TypeVar, get_type_hints
 
 from fleetwatch._errors import ConfigError
+from fleetwatch._fields import check_value as _check_value
+from fleetwatch._fields import spec as _spec
+from fleetwatch.planner.options import PlannerOptions
 
 __all__ = [
     "DemandParams",
@@ -47,21 +50,6 @@ STRATEGIES = ("shortest", "distributed", "decentralized", "centralized")
 """The four strategies of the paper (IV-B), in Table I order."""
 
 T = TypeVar("T")
-
-
-def _spec(
-    default: Any,
-    *,
-    lo: float | None = None,
-    hi: float | None = None,
-    lo_open: bool = False,
-    choices: tuple[str, ...] | None = None,
-    doc: str = "",
-) -> Any:
-    meta = {"lo": lo, "hi": hi, "lo_open": lo_open, "choices": choices, "doc": doc}
-    if isinstance(default, list | tuple | dict):
-        return field(default_factory=lambda: type(default)(default), metadata=meta)
-    return field(default=default, metadata=meta)
 
 
 @dataclass(frozen=True)
@@ -137,19 +125,9 @@ class SimulationParams:
             raise ConfigError("simulation.strategies names a strategy twice; list each once")
 
 
-@dataclass(frozen=True)
-class PlannerParams:
-    """The detour planner used by the planned strategies (see docs/planner.md)."""
-
-    planner: str = _spec("fast", choices=("fast", "milp", "shortest"), doc="fast, milp or shortest")
-    timing: str = _spec("exact", choices=("exact", "paper"), doc="MILP arrival-time model")
-    time_limit_s: float = _spec(30.0, lo=0.0, lo_open=True, doc="wall-clock limit of one solve (s)")
-    mip_rel_gap: float = _spec(1e-4, lo=0.0, hi=0.999, doc="relative MILP gap to stop at")
-    threads: int = _spec(1, lo=1, doc="solver threads")
-    node_limit: int = _spec(0, lo=0, doc="branch-and-bound node limit (0: none)")
-    fallback: str = _spec("incumbent", choices=("incumbent", "paper"), doc="what to fly on a limit")
-    warm_start: bool = _spec(True, doc="start the MILP from the fast planner's routes")
-    fast_effort: str = _spec("default", choices=("default", "thorough"), doc="fast planner's search effort")
+PlannerParams = PlannerOptions
+"""The ``[planner]`` section: :class:`fleetwatch.planner.PlannerOptions` itself (one
+class; its ``milp`` field is the ``[planner.milp]`` sub-table)."""
 
 
 @dataclass(frozen=True)
@@ -188,7 +166,7 @@ class Parameters:
     planning: PlanningParams = field(default_factory=PlanningParams)
     information: InformationParams = field(default_factory=InformationParams)
     simulation: SimulationParams = field(default_factory=SimulationParams)
-    planner: PlannerParams = field(default_factory=PlannerParams)
+    planner: PlannerOptions = field(default_factory=PlannerOptions)
 
     @classmethod
     def from_toml(cls, path: str | Path) -> Parameters:
@@ -235,17 +213,29 @@ class Parameters:
     def to_toml(self) -> str:
         """Serialise to TOML text (loadable by :meth:`from_toml`)."""
         top = []
-        sections = []
+        sections: list[str] = []
         for f in fields(self):
             value = getattr(self, f.name)
             if dataclasses.is_dataclass(value):
-                lines = [f"[{f.name}]"]
-                for g in fields(value):
-                    lines.append(f"{g.name} = {_toml_value(getattr(value, g.name))}")
-                sections.append("\n".join(lines))
+                _toml_section(f.name, value, sections)
             else:
                 top.append(f"{f.name} = {_toml_value(value)}")
         return "\n".join(top) + "\n\n" + "\n\n".join(sections) + "\n"
+
+
+def _toml_section(name: str, value: Any, out: list[str]) -> None:
+    """Append ``[name]`` and then its nested sub-tables (``[name.sub]``) to ``out``."""
+    lines = [f"[{name}]"]
+    nested = []
+    for g in fields(value):
+        v = getattr(value, g.name)
+        if dataclasses.is_dataclass(v):
+            nested.append((f"{name}.{g.name}", v))
+        else:
+            lines.append(f"{g.name} = {_toml_value(v)}")
+    out.append("\n".join(lines))
+    for sub, v in nested:
+        _toml_section(sub, v, out)
 
 
 def _toml_value(v: Any) -> str:
@@ -284,45 +274,3 @@ def _from_dict(cls: type[T], data: Any, *, prefix: str, where: str) -> T:
         return cls(**kwargs)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
-
-
-def _check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
-    origin = getattr(hint, "__origin__", None)
-    if hint is bool:
-        ok = isinstance(value, bool)
-    elif hint is int:
-        ok = isinstance(value, int) and not isinstance(value, bool)
-    elif hint is float:
-        ok = isinstance(value, int | float) and not isinstance(value, bool)
-        if ok:
-            value = float(value)
-    elif hint is str:
-        ok = isinstance(value, str)
-    elif origin is list:
-        (item,) = getattr(hint, "__args__", (int,))
-        if item is str:
-            ok = isinstance(value, list) and all(isinstance(x, str) for x in value)
-        else:
-            ok = isinstance(value, list) and all(
-                isinstance(x, int) and not isinstance(x, bool) for x in value
-            )
-        value = list(value) if ok else value
-    else:  # pragma: no cover - all fields use the types above
-        ok = True
-    if not ok:
-        tname = getattr(hint, "__name__", str(hint))
-        raise ConfigError(f"{where}: {key} = {value!r} must be of type {tname}")
-    lo, hi = meta.get("lo"), meta.get("hi")
-    if (
-        lo is not None
-        and isinstance(value, int | float)
-        and ((meta.get("lo_open") and not value > lo) or value < lo)
-    ):
-        rel = ">" if meta.get("lo_open") else "≥"
-        raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be {rel} {lo}")
-    if hi is not None and isinstance(value, int | float) and value > hi:
-        raise ConfigError(f"{where}: {key} = {value!r} is out of range; it must be ≤ {hi}")
-    choices = meta.get("choices")
-    if choices and value not in choices:
-        raise ConfigError(f"{where}: {key} = {value!r} is unknown; use one of {', '.join(choices)}")
-    return value

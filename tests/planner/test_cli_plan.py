@@ -38,7 +38,7 @@ def test_milp_text_output_on_a_tiny_instance(tmp_path: Path, capsys: pytest.Capt
     text = capsys.readouterr().out
     for word in ("status     optimal", "re-evaluated", "planned", "bound", "gap", "drone 0", "drone 1"):
         assert word in text
-    assert main(["plan", str(path), "--json", "--gap", "0.01", "--node-limit", "100"]) == 0
+    assert main(["plan", str(path), "--planner", "milp", "--json", "--gap", "0.01", "--node-limit", "100"]) == 0
     res = json.loads(capsys.readouterr().out)
     assert res["planner"] == "milp" and res["timing"] == "exact"
     assert res["objective"] == pytest.approx(res["objective_planned"], rel=1e-6)

@@ -130,7 +130,7 @@ def test_deterministic(grid_clusters: list[PlanningInstance]) -> None:
     """Same instance (also after a JSON round trip) and any seed: the same routes."""
     inst = grid_clusters[2]
     a = solve_fast(inst, FAST)
-    b = solve_fast(PlanningInstance.from_json_dict(inst.to_json_dict()), replace(FAST, seed=99))
+    b = solve_fast(PlanningInstance.from_json_dict(inst.to_json_dict()), FAST, seed=99)
     assert [r.tolist() for r in a.routes] == [r.tolist() for r in b.routes]
     assert a.objective == b.objective
 

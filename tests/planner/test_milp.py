@@ -10,7 +10,7 @@ import pytest
 from fleetwatch.eixample import eixample_network
 from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
-from fleetwatch.planner import PlannerOptions, RouteStatus, plan, shortest_routes
+from fleetwatch.planner import MilpSettings, PlannerOptions, RouteStatus, plan, shortest_routes
 from fleetwatch.planner import milp as milp_mod
 from fleetwatch.planner._milp_model import build_model, prune
 from fleetwatch.planner.bruteforce import enumerate_optimum
@@ -47,7 +47,7 @@ def test_time_flow_extension_does_not_change_the_optimum(time_flow: bool) -> Non
     """With or without the arc-time flow rows the model's optimum is the enumerated one."""
     inst = tiny_grid_instance(2, seed=5, alpha=1.0)
     best, _ = enumerate_optimum(inst)
-    res = solve_milp(inst, EXACT, time_flow=time_flow)
+    res = solve_milp(inst, replace(EXACT, milp=MilpSettings(time_flow=time_flow)))
     assert res.status == RouteStatus.OPTIMAL
     assert evaluate_routes(inst, res.routes) == pytest.approx(best, rel=1e-6)
     assert res.extra["time_flow"] is time_flow
@@ -55,24 +55,18 @@ def test_time_flow_extension_does_not_change_the_optimum(time_flow: bool) -> Non
 
 @pytest.mark.parametrize("k", [1, 2])
 @pytest.mark.parametrize("seed", [0, 1, 4, 5])
-def test_ablation_switches_keep_the_enumerated_optimum(
-    k: int, seed: int, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_ablation_switches_keep_the_enumerated_optimum(k: int, seed: int) -> None:
     """Per-segment scan rows and the arc-time flow with per-arc lower rows cut no optimum."""
-    from fleetwatch.planner import _milp_model
-
     inst = tiny_grid_instance(k, seed=seed, alpha=1.0)
     best, _ = enumerate_optimum(inst)
-    monkeypatch.setattr(_milp_model, "SCAN_PAIR_ROWS", True)
-    monkeypatch.setattr(_milp_model, "TF_ARC_LOWER", True)
     for time_flow in (False, True):
-        res = solve_milp(inst, EXACT, time_flow=time_flow)
+        settings = MilpSettings(time_flow=time_flow, scan_pair_rows=True, tf_arc_lower=True)
+        res = solve_milp(inst, replace(EXACT, milp=settings))
         assert res.status == RouteStatus.OPTIMAL
         assert evaluate_routes(inst, res.routes) == pytest.approx(best, rel=1e-6)
         assert res.objective_planned == pytest.approx(best, rel=1e-6)
-    plain = build_model(inst, "exact")
-    monkeypatch.setattr(_milp_model, "SCAN_PAIR_ROWS", False)
-    assert plain.n_rows < build_model(inst, "exact").n_rows  # the switch took effect
+    paired = build_model(inst, "exact", MilpSettings(scan_pair_rows=True))
+    assert paired.n_rows < build_model(inst, "exact").n_rows  # the switch took effect
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -277,16 +271,15 @@ def test_wrong_solver_objective_is_not_trusted(
     assert res.objective < res.objective_planned  # type: ignore[operator]
 
 
-def test_extra_highs_options_are_applied_and_checked(
-    tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_extra_highs_options_are_applied_and_checked(tiny2: PlanningInstance) -> None:
     """Benchmark HiGHS options keep the optimum; an unknown option is a labelled fallback."""
     best, _ = enumerate_optimum(tiny2)
-    monkeypatch.setattr(milp_mod, "HIGHS_EXTRA_OPTIONS", {"mip_heuristic_effort": 0.0, "presolve": "off"})
-    res = plan(tiny2, EXACT)
+    extra = MilpSettings(highs_options=("mip_heuristic_effort=0.0", "presolve=off"))
+    res = plan(tiny2, replace(EXACT, milp=extra))
     assert res.status == RouteStatus.OPTIMAL
     assert res.objective == pytest.approx(best, rel=1e-6)
-    monkeypatch.setattr(milp_mod, "HIGHS_EXTRA_OPTIONS", {"no_such_option": 1})
-    res = plan(tiny2, replace(EXACT, fallback="paper"))
+    assert res.extra["highs_options"] == ["mip_heuristic_effort=0.0", "presolve=off"]
+    unknown = MilpSettings(highs_options=("no_such_option=1",))
+    res = plan(tiny2, replace(EXACT, fallback="paper", milp=unknown))
     assert res.status == RouteStatus.FALLBACK
     assert res.fallback_reason is not None and "no_such_option" in res.fallback_reason

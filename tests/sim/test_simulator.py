@@ -203,7 +203,7 @@ def test_invariant_violation_is_fatal_when_strict(
     Strict runs raise; non-strict runs count the violation.
     """
 
-    def bad_plan(instance: object, options: object = None) -> PlanResult:
+    def bad_plan(instance: object, options: object = None, *, seed: int = 0) -> PlanResult:
         drones = instance.drones  # type: ignore[attr-defined]
         return PlanResult(
             routes=[np.array([d.destination], dtype=np.int64) for d in drones],

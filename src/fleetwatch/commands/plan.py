@@ -5,21 +5,23 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from fleetwatch._errors import ConfigError
+from fleetwatch.commands._options import add_planner_flags, planner_options_from_args
 
 __all__ = ["register", "run_plan"]
 
 _EPILOG = """\
 examples:
   fleetwatch plan --example cluster.json --drones 3 --seed 7
+  fleetwatch plan cluster.json                      # the fast planner
   fleetwatch plan cluster.json --planner milp --timing exact --time-limit 30
   fleetwatch plan cluster.json --planner milp --fallback paper --json
-  fleetwatch plan --example real.json \\
-      --network ../shared/data/barcelona/eixample_edges.csv --drones 2
+  fleetwatch plan --example real.json --network eixample_edges.csv --drones 2
 
 The instance format is documented in docs/planner.md. The objective is always
 re-evaluated from the routes by the independent validator; 'planned' is what the
@@ -54,43 +56,22 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--drones", type=int, default=2, metavar="K", help="drones of --example")
     p.add_argument("--seed", type=int, default=0, help="seed of --example (and of the planner)")
-    p.add_argument("--planner", choices=("milp", "fast", "shortest"), default="milp")
-    p.add_argument("--timing", choices=("paper", "exact"), default=None, help="MILP timing mode")
-    p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="MILP time limit")
-    p.add_argument("--gap", type=float, default=1e-4, metavar="G", help="MILP relative gap")
-    p.add_argument("--threads", type=int, default=1, metavar="N", help="HiGHS threads")
-    p.add_argument("--node-limit", type=int, default=None, metavar="N", help="MILP node limit")
-    p.add_argument("--fallback", choices=("paper", "incumbent"), default="incumbent")
-    p.add_argument("--no-warm-start", action="store_true", help="do not warm-start the MILP")
+    add_planner_flags(p.add_argument_group("planner options (the [planner] section of a config)"))
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run_plan)
 
 
 def run_plan(args: argparse.Namespace) -> int:
     """Run ``fleetwatch plan``; return the exit code."""
-    from fleetwatch.planner import PlannerOptions, plan
-    from fleetwatch.planner.instance import PlanningInstance
+    from fleetwatch.planner import PlanningInstance, plan
 
     if args.example:
         return _write_example(args)
     if not args.instance:
         raise ConfigError("give an INSTANCE.json to solve, or --example OUT.json to write one")
     inst = PlanningInstance.load(args.instance)
-    kw: dict[str, Any] = {}
-    if args.timing is not None:
-        kw["timing"] = args.timing
-    opts = PlannerOptions(
-        planner=args.planner,
-        time_limit_s=args.time_limit,
-        mip_rel_gap=args.gap,
-        threads=args.threads,
-        node_limit=args.node_limit,
-        fallback=args.fallback,
-        warm_start=not args.no_warm_start,
-        seed=args.seed,
-        **kw,
-    )
-    res = plan(inst, opts)
+    opts = planner_options_from_args(args)
+    res = plan(inst, opts, seed=args.seed)
     if args.json:
         out = res.to_json_dict()
         out["timing"] = opts.timing
@@ -127,16 +108,12 @@ def _write_example(args: argparse.Namespace) -> int:
 
     if args.drones < 1:
         raise ConfigError(f"--drones must be ≥ 1, got {args.drones}")
-    try:
-        from fleetwatch.io import load_network
+    from fleetwatch.io import load_network
 
-        net = load_network(args.network)
-    except ImportError:
-        from fleetwatch.eixample import eixample_network
-
-        if args.network != "eixample":
-            raise ConfigError("this build can only use --network eixample") from None
-        net = eixample_network()
+    out = Path(args.example)
+    if not out.parent.is_dir():
+        raise ConfigError(f"--example {out}: folder {out.parent} does not exist; create it first")
+    net = load_network(args.network)
     inst = random_cluster_instance(net, np.random.default_rng(args.seed), k=args.drones)
     inst.meta["seed"] = args.seed
     inst.meta["network_spec"] = args.network

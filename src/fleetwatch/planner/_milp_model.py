@@ -16,35 +16,37 @@ modelled segment ``s``:
   segments whose reward depends on the scan time. On a segment whose every possible
   scan is saturated, ``R[s] = R^max_s · y[s]`` exactly, so ``R`` and ``t_scan`` are
   substituted out (the objective weighs ``y[s]`` by ``R^max_s``).
+
+A drone whose route is given (``fixed``: no slack, over budget) keeps its columns on
+its route's arcs only, with ``x = 1`` and fixed arrival times, so the objective and the
+bound are always the whole cluster's.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
 from scipy import sparse
 
+from fleetwatch.planner._ellipse import ELLIPSE_TOL_S, ellipse
 from fleetwatch.planner.instance import PlanningInstance
+from fleetwatch.planner.options import MilpSettings
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 BoolArray = npt.NDArray[np.bool_]
 
-# Ellipse membership tolerance (s): budgets are often an exact multiple of block times.
-PRUNE_TOL_S = 1e-7
-TF_ARC_LOWER = True
-"""With the arc-time flow: also add the per-arc lower rows ``z' ≥ w x``."""
-SCAN_PAIR_ROWS = False
-"""Exact timing: one earliest-scan row (2h) per (segment, drone) instead of one per arc
-(valid, 6 % fewer rows, no measurable speed-up: off; ``bench/results/planner.md``, run 4)."""
 
 
 @dataclass
 class DroneBlock:
-    """Columns of one drone: its kept arcs and nodes."""
+    """Columns of one drone: its kept arcs and nodes (a fixed drone: its route's)."""
 
+    drone: int  # index of the drone in the instance
+    fixed: bool  # route given: x = 1 on its arcs, arrival times fixed
     arcs: IntArray  # global arc indices kept for this drone
     x_col: int  # first x column
     nodes: IntArray  # global node indices kept
@@ -117,47 +119,60 @@ class _Rows:
 
 
 def prune(inst: PlanningInstance, k: int) -> tuple[IntArray, IntArray, FloatArray, FloatArray]:
-    """Ellipse of drone ``k``: kept arcs and nodes, and the node distances in seconds.
-
-    Node ``v`` is kept iff ``d(O',v) + d(v,D) ≤ B·speed``; arc ``(i,j)`` iff
-    ``d(O',i) + τ_ij + d(j,D) ≤ B`` (in time), ``j ≠ O'`` and ``i ≠ D``.
-    """
+    """Ellipse of drone ``k`` (:func:`fleetwatch.planner._ellipse.ellipse`): kept arcs,
+    the nodes they touch, and the node distances from ``O'`` and to ``D`` in seconds."""
+    arcs, d_o, d_d = ellipse(inst, k)
     net = inst.network
-    d = inst.drones[k]
-    v = inst.speed_mps
-    sp = net.shortest_paths
-    d_o = sp.row_m(d.origin) / v
-    d_d = sp.row_m(d.destination) / v
-    limit = d.budget_s + PRUNE_TOL_S
-    tau = net.arc_length_m / v
-    tail, head = net.arc_tail, net.arc_head
-    keep_arc = (d_o[tail] + tau + d_d[head] <= limit) & (head != d.origin) & (tail != d.destination)
-    arcs = np.flatnonzero(keep_arc).astype(np.int64)
-    nodes = np.union1d(tail[arcs], head[arcs]).astype(np.int64)
+    nodes = np.union1d(net.arc_tail[arcs], net.arc_head[arcs]).astype(np.int64)
     return arcs, nodes, d_o, d_d
 
 
-def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False) -> MilpModel:
-    """Assemble the MILP of ``inst`` (every drone must have a non-empty ellipse).
+def _fixed_block(inst: PlanningInstance, k: int, route: IntArray) -> tuple[IntArray, IntArray, FloatArray, float]:
+    """Arcs (sorted), nodes (sorted), arrival times per node and flown time of a fixed route."""
+    net = inst.network
+    d = inst.drones[k]
+    r = np.asarray(route, dtype=np.int64)
+    arcs = net.arcs_between(r[:-1], r[1:])
+    arrive = d.offset_s + np.concatenate([[0.0], np.cumsum(net.arc_length_m[arcs]) / inst.speed_mps])
+    order = np.argsort(r)
+    return np.sort(arcs), r[order], arrive[order], float(arrive[-1] - d.offset_s)
+
+
+def build_model(
+    inst: PlanningInstance,
+    timing: str,
+    settings: MilpSettings = MilpSettings(),
+    *,
+    fixed: Mapping[int, IntArray] | None = None,
+) -> MilpModel:
+    """Assemble the MILP of ``inst``.
 
     Parameters
     ----------
     inst
-        The (sub-)instance: drones with ``origin != destination`` whose shortest path
-        fits the budget.
+        The cluster. Every drone not in ``fixed`` must have ``origin != destination``
+        and a shortest path within its budget (a non-empty ellipse).
     timing
         ``paper`` (one-sided time propagation, 2e) or ``exact`` (also
         ``t_j ≤ t_i + τ + M(1 − x)``).
-    time_flow
-        Add the arc-time flow extension (``z[a,k]`` = arrival time at ``a``'s head if
-        ``a`` is flown, else 0) and the reward rows written with it; see
-        ``docs/planner.md``. Off by default: its tighter LP did not pay for its
-        slower LPs in the benchmark (``bench/results/planner.md``).
+    settings
+        Formulation switches: ``time_flow`` adds the arc-time flow extension
+        (``z[a,k]`` = arrival time at ``a``'s head if ``a`` is flown, else 0) and the
+        reward rows written with it, ``tf_arc_lower`` its per-arc lower rows,
+        ``scan_pair_rows`` one earliest-scan row per segment and drone (exact
+        timing); see ``docs/planner.md``.
+    fixed
+        Drones (by index) whose route is given: they stay in the model with ``x = 1``
+        on their route's arcs and fixed arrival times (no other arc), so their scans
+        enter the earliest-scan rows and the objective like everyone's. A fixed route
+        without arcs (at the destination, unreachable) has no columns.
 
     Returns
     -------
     MilpModel
     """
+    fixed = dict(fixed or {})
+    time_flow = settings.time_flow
     net = inst.network
     speed = inst.speed_mps
     tau_all = net.arc_length_m / speed
@@ -165,19 +180,26 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
 
     blocks: list[DroneBlock] = []
     col = 0
-    pruned = []
     for k, d in enumerate(inst.drones):
-        arcs, nodes, d_o, d_d = prune(inst, k)
-        pruned.append((arcs, d_o, d_d))
+        budget = d.budget_s
+        if k in fixed:
+            if np.asarray(fixed[k]).shape[0] < 2:
+                continue
+            arcs, nodes, t_lb, budget = _fixed_block(inst, k, fixed[k])
+            t_ub = t_lb.copy()
+        else:
+            arcs, nodes, d_o, d_d = prune(inst, k)
+            t_lb = d.offset_s + d_o[nodes]
+            t_ub = d.offset_s + d.budget_s - d_d[nodes]
+            t_ub = np.maximum(t_ub, t_lb)  # guards rounding at tight nodes
+            t_lb[nodes == d.origin] = d.offset_s
+            t_ub[nodes == d.origin] = d.offset_s
         local = np.full(net.n_nodes, -1, dtype=np.int64)
         local[nodes] = np.arange(nodes.shape[0])
-        t_lb = d.offset_s + d_o[nodes]
-        t_ub = d.offset_s + d.budget_s - d_d[nodes]
-        t_ub = np.maximum(t_ub, t_lb)  # guards rounding at tight nodes
-        t_lb[nodes == d.origin] = d.offset_s
-        t_ub[nodes == d.origin] = d.offset_s
         blocks.append(
             DroneBlock(
+                drone=k,
+                fixed=k in fixed,
                 arcs=arcs,
                 x_col=col,
                 nodes=nodes,
@@ -187,7 +209,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
                 t_lb=t_lb,
                 t_ub=t_ub,
                 offset_s=d.offset_s,
-                budget_s=d.budget_s,
+                budget_s=budget,
                 origin=d.origin,
                 destination=d.destination,
             )
@@ -206,11 +228,12 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
     seg_hi = np.full(n_seg, -np.inf)
     np.minimum.at(seg_lo, all_seg, head_lb)
     np.maximum.at(seg_hi, all_seg, head_ub)
-    rate = inst.info.beta * inst.info.length_m
+    rate = inst.info.rate
     r_max = inst.info.r_max
     age_off = inst.t_now_s - inst.last_visit  # reward = rate · (age_off + t_scan)
-    with np.errstate(invalid="ignore"):
-        best = np.minimum(r_max, rate * (age_off + seg_hi))
+    best = np.zeros(n_seg)
+    reach = np.flatnonzero(np.isfinite(seg_hi))
+    best[reach] = inst.info.reward_at(reach, inst.t_now_s + seg_hi[reach], inst.last_visit)
     candidate = np.isfinite(seg_hi) & (best > 1e-9)
     segs = np.flatnonzero(candidate).astype(np.int64)
     dropped = int(np.isfinite(seg_hi).sum() - segs.shape[0])
@@ -247,6 +270,8 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
     for b in blocks:
         xs = slice(b.x_col, b.x_col + b.arcs.shape[0])
         integer[xs] = True
+        if b.fixed:
+            col_lb[xs] = 1.0
         ts = slice(b.t_col, b.t_col + b.nodes.shape[0])
         col_lb[ts] = b.t_lb
         col_ub[ts] = b.t_ub
@@ -323,7 +348,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
                     0.0,
                 )
         # Valid inequality: path-length knapsack Σ τ x ≤ B.
-        rows.add(1, np.zeros(na, dtype=np.int64), xc, tau, -np.inf, b.budget_s + PRUNE_TOL_S)
+        rows.add(1, np.zeros(na, dtype=np.int64), xc, tau, -np.inf, b.budget_s + ELLIPSE_TOL_S)
         # (2e) time propagation with a per-arc big-M from the node time bounds:
         # t_j − t_i − M x ≥ τ − M,  M = ub_i + τ − lb_j.
         tcol_i = b.t_col + tl
@@ -371,7 +396,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
                 0.0,
             )
             waste = np.maximum(b.t_lb[tl] + tau - b.t_lb[hl], 0.0)
-            if TF_ARC_LOWER:
+            if settings.tf_arc_lower:
                 # Per arc, z' ≥ w x: arriving at j via i cannot beat lb_i + τ.
                 pos_w = np.flatnonzero(waste > 1e-9)
                 n_w = pos_w.shape[0]
@@ -412,7 +437,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
     tm = in_model.copy()
     tm[in_model] = timed[sl[in_model]]
     paired = np.zeros(tm.shape[0], dtype=bool)
-    if timing == "exact" and SCAN_PAIR_ROWS and tm.shape[0] > 1:
+    if timing == "exact" and settings.scan_pair_rows and tm.shape[0] > 1:
         # Exact timing, both directions of a segment kept for the same drone: one row
         #   t_scan ≤ t_u + τ x[u→v] + M (1 − x[u→v] − x[v→u]),  M = ub(t_scan) − lb(t_u),
         # i.e. t_scan ≤ t_v (= t_u + τ) if u→v is flown, ≤ t_u if v→u is flown (no
@@ -486,8 +511,7 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
     # Valid inequality: R[s] ≤ Σ_{k,a∈s} r[a,k] x[a,k], r[a,k] = the best reward drone
     # k can earn on s via a (latest arrival at a's head); stronger than R ≤ R^best y
     # where some arcs can only be flown early.
-    r_arc = np.minimum(r_max[all_seg], rate[all_seg] * (age_off[all_seg] + head_ub))
-    r_arc = np.maximum(r_arc, 0.0)
+    r_arc = inst.info.reward_at(all_seg, inst.t_now_s + head_ub, inst.last_visit)
     weak = np.zeros(n_s, dtype=bool)
     np.logical_or.at(weak, sl[tm], r_arc[tm] < r_best[sl[tm]] - 1e-9)
     wt = weak & timed
@@ -560,15 +584,15 @@ def build_model(inst: PlanningInstance, timing: str, *, time_flow: bool = False)
 
 
 def warm_start_vector(inst: PlanningInstance, model: MilpModel, routes: list[IntArray]) -> FloatArray | None:
-    """Full column vector of ``routes`` (one per modelled drone), or ``None`` if a
+    """Full column vector of ``routes`` (one per drone of ``inst``), or ``None`` if a
     route leaves its drone's ellipse (it cannot be expressed in the model)."""
     net = inst.network
     speed = inst.speed_mps
     x = np.zeros(model.n_cols)
     n_seg = net.n_segments
     first = np.full(n_seg, np.inf)
-    for b, r in zip(model.drones, routes, strict=True):
-        route = np.asarray(r, dtype=np.int64)
+    for b in model.drones:
+        route = np.asarray(routes[b.drone], dtype=np.int64)
         if route.shape[0] < 2 or route[0] != b.origin or route[-1] != b.destination:
             return None
         arcs = net.arcs_between(route[:-1], route[1:])
@@ -589,9 +613,10 @@ def warm_start_vector(inst: PlanningInstance, model: MilpModel, routes: list[Int
         np.minimum.at(first, arcs // 2, arrive[1:])
     segs = model.segs
     t_first = first[segs]
-    rate = inst.info.beta[segs] * inst.info.length_m[segs]
-    reward = np.minimum(model.r_best, rate * (inst.t_now_s - inst.last_visit[segs] + t_first))
-    reward = np.where(np.isfinite(t_first), np.maximum(reward, 0.0), 0.0)
+    seen = np.isfinite(t_first)
+    reward = np.zeros(segs.shape[0])
+    at = inst.info.reward_at(segs[seen], inst.t_now_s + t_first[seen], inst.last_visit)
+    reward[seen] = np.minimum(model.r_best[seen], at)
     y = reward > 1e-9
     x[model.y_col : model.y_col + segs.shape[0]] = y
     ti = np.flatnonzero(model.timed)

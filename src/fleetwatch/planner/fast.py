@@ -34,90 +34,29 @@ Algorithm (details and measurements in ``docs/fast-planner.md``):
    shortest paths, and the better is returned.
 
 Deterministic: no random draw, so the same instance gives the same routes
-(``opts.seed`` changes nothing).
+(the ``seed`` argument changes nothing).
 """
 
 from __future__ import annotations
 
 import itertools
 import time
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch.planner._ellipse import ELLIPSE_TOL_S, ellipse, shortest_routes
 from fleetwatch.planner.instance import PlanningInstance
-from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
+from fleetwatch.planner.options import FastSettings, PlannerOptions
+from fleetwatch.planner.result import PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
 
 __all__ = ["FastSettings", "solve_fast"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
-
-# Feasibility slack on budgets (s): far below the validator's 1e-6 s tolerance, and
-# needed because sums of arc times are computed in a different order here.
-_EPS = 1e-9
-
-
-@dataclass(frozen=True)
-class FastSettings:
-    """Tuning of the fast planner (the defaults are the benchmarked ones).
-
-    Attributes
-    ----------
-    width
-        Beam width: partial paths kept per layer and beam.
-    cap
-        Partial paths kept per end node, layer and beam (when ``width`` binds).
-    rho_factors
-        One beam per factor (run batched) for a drone's first plan; the opportunity
-        cost of flight time is the factor times the value density (value per second
-        of budget) of the drone's current route.
-    replan_rho_factors
-        The factors for re-plans of a drone that already has a planned route
-        (empty: ``rho_factors``).
-    max_rounds
-        Coordinate-ascent rounds over the drones after the first sequential pass.
-    n_orders
-        Sequential passes with different drone orders (given, reversed, rotations);
-        the best result is kept.
-    n_orders_k3
-        The same for clusters of exactly three drones, where a second (reversed) order
-        closes most of the gaps coordination leaves (measured, 8 + 8 three-drone
-        instances: p90 gap to the MILP 2.3 % → 0.25 % on the grid, 1.5 % → 0 % on the
-        real Eixample, at about twice the time; off by default to stay within the
-        50 ms goal).
-    pool
-        Routes each beam pass adds to its drone's candidate pool (best first).
-    pair_pool
-        Candidates per drone tried in a pair move (best by marginal value).
-    triple_pool
-        Candidates per drone tried in a three-drone move (K = 3 only; 0 = none).
-    max_pair_rounds
-        Group-move rounds (each followed by coordinate ascent) per order.
-    kicks
-        Kicks after the orders: the drone with the largest regret gets its favourite
-        route as if alone and the others are re-fitted around it; repeated while it
-        gains (measured, same instances: grid p90 2.3 % → 0.6 %, real unchanged, at
-        1.2–1.7× the time; off by default).
-    """
-
-    width: int = 256
-    cap: int = 6
-    rho_factors: tuple[float, ...] = (1.0, 3.0)
-    replan_rho_factors: tuple[float, ...] = (1.0,)
-    max_rounds: int = 3
-    n_orders: int = 1
-    n_orders_k3: int = 1
-    pool: int = 8
-    pair_pool: int = 12
-    triple_pool: int = 6
-    max_pair_rounds: int = 2
-    kicks: int = 0
-
-
-DEFAULT_SETTINGS = FastSettings()
 
 
 @dataclass
@@ -154,25 +93,20 @@ def _prepare(inst: PlanningInstance, k: int) -> _Drone:
     net = inst.network
     dr = inst.drones[k]
     v = inst.speed_mps
-    sp = net.shortest_paths
-    from_o = sp.row_m(dr.origin) / v
-    to_d_all = sp.row_m(dr.destination) / v
+    arcs_in, _, to_d_all = ellipse(inst, k)
     B = float(dr.budget_s)
-    keep = from_o + to_d_all <= B + _EPS
     tail, head = net.arc_tail, net.arc_head
     tau_all = net.arc_length_m / v
-    ok = (
-        keep[tail]
-        & keep[head]
-        & (from_o[tail] + tau_all + to_d_all[head] <= B + _EPS)
-        & (head != dr.origin)
-        & (tail != dr.destination)
-    )
+    ok = np.zeros(net.n_arcs, dtype=bool)
+    ok[arcs_in] = True
     # The shortest path is always representable (the starting point of every search),
     # even where rounding puts it a hair outside a budget equal to its length.
-    sp_path = sp.path(dr.origin, dr.destination)
-    keep[sp_path] = True
+    sp_path = net.shortest_paths.path(dr.origin, dr.destination)
     ok[net.arcs_between(sp_path[:-1], sp_path[1:])] = True
+    keep = np.zeros(net.n_nodes, dtype=bool)
+    keep[tail[ok]] = True
+    keep[head[ok]] = True
+    keep[sp_path] = True
     nodes = np.flatnonzero(keep).astype(np.int64)
     n_loc = nodes.shape[0]
     g2l = np.full(net.n_nodes, -1, dtype=np.int64)
@@ -209,12 +143,10 @@ def _prepare(inst: PlanningInstance, k: int) -> _Drone:
 def _values(inst: PlanningInstance, dr: _Drone, t_other: FloatArray) -> _Values:
     """Marginal value table of drone ``dr`` given the others' earliest scans."""
     info = inst.info
-    rate_s = info.beta * info.length_m
-    base_s = np.where(
-        np.isfinite(t_other),
-        np.minimum(rate_s * np.maximum(t_other - inst.last_visit, 0.0), info.r_max),
-        0.0,
-    )
+    rate_s = info.rate
+    seen = np.flatnonzero(np.isfinite(t_other))
+    base_s = np.zeros(info.n_segments)
+    base_s[seen] = info.reward_at(seen, t_other[seen], inst.last_visit)
     s = dr.seg
     tab = np.stack([dr.tau, rate_s[s], inst.last_visit[s], info.r_max[s], t_other[s], base_s[s]], axis=-1)
     return _Values(tab=tab)
@@ -222,6 +154,7 @@ def _values(inst: PlanningInstance, dr: _Drone, t_other: FloatArray) -> _Values:
 
 def _gain(F: FloatArray, t_abs: FloatArray) -> FloatArray:
     """Marginal value of arcs (rows of a ``_Values.tab`` gather) scanned at ``t_abs``."""
+    # Eq. 1 inlined on purpose: the beam's hot loop works on pre-gathered tables.
     tt = np.minimum(t_abs, F[..., 4])
     return np.minimum(F[..., 1] * np.maximum(tt - F[..., 2], 0.0), F[..., 3]) - F[..., 5]
 
@@ -263,7 +196,7 @@ def _beam(
     done_R: list[FloatArray] = []
     done_layer: list[IntArray] = []
     done_parent: list[IntArray] = []
-    lim = dr.budget + _EPS
+    lim = dr.budget + ELLIPSE_TOL_S
     t0 = dr.t0
     head, tab, to_d = dr.head, val.tab, dr.to_d
     deg = head.shape[1]
@@ -384,43 +317,41 @@ def _plan_drone(
     return best_loc, extras
 
 
-def _scan_times(inst: PlanningInstance, cands: list[_Cand | None], skip: int = -1) -> FloatArray:
-    """Earliest scan per segment by every drone but ``skip`` (``None`` = no route)."""
-    first = np.full(inst.network.n_segments, np.inf)
+def _scan_times(t_fixed: FloatArray, cands: list[_Cand | None], skip: int = -1) -> FloatArray:
+    """Earliest scan per segment by the fixed drones (``t_fixed``) and every planned
+    drone but ``skip`` (``None`` = no route)."""
+    first = t_fixed.copy()
     for k, c in enumerate(cands):
         if k != skip and c is not None and c.segs.size:
             np.minimum.at(first, c.segs, c.t_abs)
     return first
 
 
-def _joint_value(inst: PlanningInstance, cands: list[_Cand]) -> float:
-    """Cluster reward of candidate routes (the evaluator's formula, on cached times)."""
-    t = _scan_times(inst, list(cands))
+def _joint_value(inst: PlanningInstance, t_fixed: FloatArray, cands: list[_Cand]) -> float:
+    """Cluster reward (fixed drones included) of candidate routes, on cached times."""
+    t = _scan_times(t_fixed, list(cands))
     seen = np.flatnonzero(np.isfinite(t))
-    info = inst.info
-    age = np.maximum(t[seen] - inst.last_visit[seen], 0.0)
-    return float(np.minimum(info.beta[seen] * info.length_m[seen] * age, info.r_max[seen]).sum())
+    return float(inst.info.reward_at(seen, t[seen], inst.last_visit).sum())
 
 
 class _Search:
     """State of one fast solve: pruned graphs, memo of re-plans, candidate pools."""
 
-    def __init__(self, inst: PlanningInstance, cfg: FastSettings) -> None:
+    def __init__(self, inst: PlanningInstance, cfg: FastSettings, t_fixed: FloatArray) -> None:
         self.inst = inst
         self.cfg = cfg
+        self.t_fixed = t_fixed
         self.K = len(inst.drones)
         self.preps = [_prepare(inst, k) for k in range(self.K)]
-        sp = inst.network.shortest_paths
         self.shortest = [
-            _cand(p, p.g2l[sp.path(d.origin, d.destination)])
-            for p, d in zip(self.preps, inst.drones, strict=True)
+            _cand(p, p.g2l[r]) for p, r in zip(self.preps, shortest_routes(inst), strict=True)
         ]
         # memo: (drone, the others' scans it can see) -> route planned against them.
         self.memo: dict[tuple[int, bytes], _Cand] = {}
         self.kseg = [np.unique(p.seg) for p in self.preps]
         # pools: every distinct route the beams produced per drone (for pair moves).
         self.pools: list[dict[bytes, _Cand]] = [{} for _ in range(self.K)]
-        self.rate = inst.info.beta * inst.info.length_m
+        self.rate = inst.info.rate
         self.beams = 0
 
     def _add(self, k: int, c: _Cand) -> None:
@@ -428,7 +359,7 @@ class _Search:
 
     def replan(self, k: int, cands: list[_Cand | None]) -> _Cand:
         """Drone ``k``'s best route against the others' routes in ``cands``."""
-        t_other = _scan_times(self.inst, cands, k)
+        t_other = _scan_times(self.t_fixed, cands, k)
         # The search sees the others only through their scan times on this drone's
         # kept segments: equal there, equal result (it is deterministic).
         key = (k, t_other[self.kseg[k]].tobytes())
@@ -464,7 +395,7 @@ class _Search:
 
     def ascent(self, cands: list[_Cand], order: list[int]) -> tuple[list[_Cand], float]:
         """Re-plan each drone against all others until a round gives no gain."""
-        total = _joint_value(self.inst, cands)
+        total = _joint_value(self.inst, self.t_fixed, cands)
         for _ in range(self.cfg.max_rounds if self.K > 1 else 0):
             gained = False
             for k in order:
@@ -473,7 +404,7 @@ class _Search:
                     continue
                 trial = list(cands)
                 trial[k] = new
-                v = _joint_value(self.inst, trial)
+                v = _joint_value(self.inst, self.t_fixed, trial)
                 # Strict gain only, so the ascent terminates.
                 if v > total + 1e-9 * max(1.0, abs(total)):
                     cands, total, gained = trial, v, True
@@ -488,11 +419,10 @@ class _Search:
         its marginal value now) gets its alone-optimal route; the others are then
         re-planned around it (coordinate ascent, then group moves).
         """
-        none = np.full(self.inst.network.n_segments, np.inf)
         regret = []
         for k in range(self.K):
-            alone = float(self._marginals(list(self.pools[k].values()), none).max())
-            t_o = _scan_times(self.inst, list(cands), k)
+            alone = float(self._marginals(list(self.pools[k].values()), self.t_fixed).max())
+            t_o = _scan_times(self.t_fixed, list(cands), k)
             regret.append(alone - float(self._marginals([cands[k]], t_o)[0]))
         k = int(np.argmax(regret))
         trial = list(cands)
@@ -513,12 +443,12 @@ class _Search:
         s = np.concatenate([c.segs for c in cs])
         t = np.concatenate([c.t_abs for c in cs])
         owner = np.repeat(np.arange(len(cs)), [c.segs.shape[0] for c in cs])
-        b = self.inst.last_visit[s]
-        rmax = self.inst.info.r_max[s]
-        rate = self.rate[s]
+        info, lv = self.inst.info, self.inst.last_visit
         to = t_other[s]
-        base = np.where(np.isfinite(to), np.minimum(rate * np.maximum(to - b, 0.0), rmax), 0.0)
-        gain = np.minimum(rate * np.maximum(np.minimum(t, to) - b, 0.0), rmax) - base
+        seen = np.isfinite(to)
+        base = np.zeros(s.shape[0])
+        base[seen] = info.reward_at(s[seen], to[seen], lv)
+        gain = info.reward_at(s, np.minimum(t, to), lv) - base
         return np.bincount(owner, weights=gain, minlength=len(cs)).astype(np.float64)
 
     def _ranked(self, k: int, t_other: FloatArray, current: _Cand, n: int) -> list[_Cand]:
@@ -544,14 +474,14 @@ class _Search:
         tol = 1e-9 * max(1.0, abs(total))
         for group in itertools.combinations(range(self.K), size):
             rest: list[_Cand | None] = [None if i in group else c for i, c in enumerate(cands)]
-            t_o = _scan_times(self.inst, rest)
+            t_o = _scan_times(self.t_fixed, rest)
             lists = [self._ranked(k, t_o, cands[k], n_pool) for k in group]
             v, pick = self._best_combo(lists, t_o)
             if v > self._best_combo([[cands[k]] for k in group], t_o)[0] + tol:
                 trial = list(cands)
                 for k, lst, i in zip(group, lists, pick, strict=True):
                     trial[k] = lst[i]
-                tv = _joint_value(self.inst, trial)
+                tv = _joint_value(self.inst, self.t_fixed, trial)
                 if tv > total + tol:
                     cands, total, improved = trial, tv, True
                     tol = 1e-9 * max(1.0, abs(total))
@@ -574,6 +504,7 @@ class _Search:
             shape[d] = len(lst)
             tmin = np.minimum(tmin, m.reshape(shape))
         b = self.inst.last_visit[segs]
+        # Eq. 1 inlined on purpose: broadcast over every combination of candidates at once.
         with np.errstate(invalid="ignore"):
             r = np.minimum(self.rate[segs] * np.maximum(tmin - b, 0.0), self.inst.info.r_max[segs])
         val = np.where(np.isfinite(tmin), r, 0.0).sum(axis=-1)
@@ -593,36 +524,67 @@ def _orders(K: int, n: int) -> list[list[int]]:
     return out
 
 
+def fixed_scan_times(instance: PlanningInstance, fixed: Mapping[int, IntArray]) -> FloatArray:
+    """Earliest scan per segment (global clock) of the fixed drones' routes."""
+    net = instance.network
+    first = np.full(net.n_segments, np.inf)
+    for k, route in fixed.items():
+        r = np.asarray(route, dtype=np.int64)
+        if r.shape[0] < 2:
+            continue
+        arcs = net.arcs_between(r[:-1], r[1:])
+        t0 = instance.t_now_s + instance.drones[k].offset_s
+        np.minimum.at(first, arcs // 2, t0 + np.cumsum(net.arc_length_m[arcs]) / instance.speed_mps)
+    return first
+
+
 def solve_fast(
-    sub: PlanningInstance, opts: PlannerOptions, settings: FastSettings | None = None
+    instance: PlanningInstance,
+    options: PlannerOptions = PlannerOptions(),
+    settings: FastSettings | None = None,
+    *,
+    seed: int = 0,
+    fixed: Mapping[int, IntArray] | None = None,
 ) -> PlanResult:
     """Plan a cluster with the fast heuristic.
 
     Parameters
     ----------
-    sub
-        The instance; every drone must need planning (origin ≠ destination, the
-        destination reachable within the budget), as :func:`fleetwatch.planner.plan`
-        guarantees.
-    opts
-        Planner options (the fast planner uses none of the MILP settings; it is
-        deterministic, so ``seed`` changes nothing).
+    instance
+        The cluster. Every drone not in ``fixed`` must need planning (origin ≠
+        destination, the destination reachable within the budget), as
+        :func:`fleetwatch.planner.plan` guarantees.
+    options
+        Planner options: ``fast_effort`` chooses the tuning (the MILP settings are
+        not used).
     settings
-        Tuning; :data:`DEFAULT_SETTINGS` if ``None``.
+        Tuning that overrides ``options.fast_settings`` (benchmarks, tests).
+    seed
+        Unused: the fast planner is deterministic (kept for a uniform signature).
+    fixed
+        Drones (by index) whose route is given; their scans count like the others'
+        (earliest scan), so the planned drones neither rescan what they will see
+        first nor lose what they would see earlier.
 
     Returns
     -------
     PlanResult
-        Status ``heuristic``, planner ``fast``, routes valid for every drone,
-        ``objective`` = ``objective_planned`` = the evaluator's reward (never below
-        the shortest paths'), and diagnostics in ``extra``.
+        Status ``heuristic``, planner ``fast``, valid routes for every drone (fixed
+        ones as given), ``objective`` = ``objective_planned`` = the evaluator's reward
+        of the whole cluster (never below the shortest paths'), and diagnostics in
+        ``extra``.
     """
-    cfg = settings or DEFAULT_SETTINGS
+    del seed
+    cfg = settings or options.fast_settings
     t_wall, t_cpu = time.perf_counter(), time.process_time()
-    K = len(sub.drones)
-    search = _Search(sub, cfg)
+    fixed = dict(fixed or {})
+    planned = [k for k in range(len(instance.drones)) if k not in fixed]
+    sub = replace(instance, drones=[instance.drones[k] for k in planned])
+    t_fixed = fixed_scan_times(instance, fixed)
+    K = len(planned)
+    search = _Search(sub, cfg, t_fixed)
     best = list(search.shortest)
-    best_total = _joint_value(sub, best) if K else 0.0
+    best_total = _joint_value(sub, t_fixed, best) if K else 0.0
     pair_moves = 0
     n_orders = cfg.n_orders_k3 if K == 3 else cfg.n_orders
     for order in _orders(K, n_orders) if K else []:
@@ -646,13 +608,22 @@ def solve_fast(
             best, best_total = cands, total
         else:
             break
-    routes = [c.route for c in best]
-    objective = evaluate_routes(sub, routes) if K else 0.0
+
+    def full(planned_routes: list[IntArray]) -> list[IntArray]:
+        out = [np.asarray(fixed[k], dtype=np.int64) if k in fixed else None for k in range(len(instance.drones))]
+        for j, k in enumerate(planned):
+            out[k] = planned_routes[j]
+        return [r for r in out if r is not None]
+
+    mine = [c.route for c in best]
     shortest = [c.route for c in search.shortest]
-    sp_value = evaluate_routes(sub, shortest) if K else 0.0
-    if not all(c.ok for c in validate_routes(sub, routes)) or objective < sp_value:
+    routes = full(mine)
+    objective = evaluate_routes(instance, routes)
+    sp_routes = full(shortest)
+    sp_value = evaluate_routes(instance, sp_routes)
+    if not all(c.ok for c in validate_routes(sub, mine)) or objective < sp_value:
         # Never worse than (and never less valid than) the shortest paths.
-        routes, objective = shortest, sp_value
+        routes, objective = sp_routes, sp_value
     return PlanResult(
         routes=routes,
         status=RouteStatus.HEURISTIC,
@@ -668,5 +639,6 @@ def solve_fast(
             "beam_passes": search.beams,
             "pair_moves": pair_moves,
             "kept_nodes": [int(p.nodes.shape[0]) for p in search.preps],
+            "fixed_drones": sorted(fixed),
         },
     )

@@ -114,11 +114,6 @@ class PlanningInstance:
             if not np.isfinite(d.budget_s):
                 raise PlanningError(f"drone {d.drone_id}: budget_s must be finite")
 
-    @property
-    def arc_time_s(self) -> FloatArray:
-        """Flight time of every arc in seconds."""
-        return self.network.arc_length_m / self.speed_mps
-
     def shortest_time_s(self, k: int) -> float:
         """Shortest flight time of drone ``k`` (index in :attr:`drones`)."""
         d = self.drones[k]
@@ -171,6 +166,13 @@ class PlanningInstance:
                     "'format': 'fleetwatch-planning-instance'); write one with "
                     "'fleetwatch plan --example FILE.json'"
                 )
+            version = data.get("version", FORMAT_VERSION)
+            if version != FORMAT_VERSION:
+                raise PlanningError(
+                    f"{where}: instance format version {version!r} is not supported "
+                    f"(this fleetwatch reads version {FORMAT_VERSION}); write it again "
+                    "with this version"
+                )
             n = data["network"]
             segs = np.asarray(n["segments"], dtype=np.float64).reshape(-1, 3)
             xy = np.asarray(n["xy"], dtype=np.float64).reshape(-1, 2)
@@ -220,8 +222,20 @@ class PlanningInstance:
             raise PlanningError(f"{where}: malformed value ({exc}); see docs/planner.md") from None
 
     def save(self, path: str | Path) -> None:
-        """Write the instance as JSON."""
-        Path(path).write_text(json.dumps(self.to_json_dict()), encoding="utf-8")
+        """Write the instance as JSON.
+
+        Raises
+        ------
+        PlanningError
+            The file cannot be written (e.g. its folder does not exist).
+        """
+        p = Path(path)
+        if not p.parent.is_dir():
+            raise PlanningError(f"cannot write {p}: folder {p.parent} does not exist; create it first")
+        try:
+            p.write_text(json.dumps(self.to_json_dict()), encoding="utf-8")
+        except OSError as exc:
+            raise PlanningError(f"cannot write {p} ({exc.strerror or exc}); choose another path") from None
 
     @classmethod
     def load(cls, path: str | Path) -> PlanningInstance:

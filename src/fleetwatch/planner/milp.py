@@ -7,6 +7,11 @@ the fast planner's routes, and reads the routes back by following ``x`` from eac
 by the independent validator and the solver's value is reported separately as
 ``objective_planned``.
 
+Drones whose route is given (``fixed``: no slack, over budget, at the destination)
+stay in the model with their arcs fixed, so the objective, the bound and the gap are
+always the whole cluster's, and the planned drones see the fixed drones' scans under
+the earliest-scan rule like any other drone's.
+
 Statuses and fallbacks (``PlannerOptions.fallback``):
 
 - ``paper`` (Algorithm 1): the MILP's routes only when HiGHS proves optimality (within
@@ -14,8 +19,9 @@ Statuses and fallbacks (``PlannerOptions.fallback``):
   shortest path (status ``fallback``, with ``fallback_reason``).
 - ``incumbent``: the best usable solution found — the MILP's incumbent, or the warm
   start, or the shortest paths, whichever re-evaluates highest. Status ``optimal``
-  when proven, ``feasible`` when not, ``fallback`` when the shortest paths won
-  because nothing else was usable.
+  when proven (and the re-evaluated objective lies within ``mip_rel_gap`` of the
+  bound), ``feasible`` when not, ``fallback`` when the shortest paths won because
+  nothing else was usable.
 
 HiGHS errors, time-outs, infeasibility and broken solutions never raise.
 See ``docs/planner.md`` for the model and every interpretation.
@@ -24,31 +30,28 @@ See ``docs/planner.md`` for the model and every interpretation.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from collections.abc import Mapping
 from typing import Any
 
 import highspy
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch.planner._ellipse import classify, shortest_routes
 from fleetwatch.planner._milp_model import MilpModel, build_model, warm_start_vector
+from fleetwatch.planner.fast import solve_fast
 from fleetwatch.planner.instance import PlanningInstance
-from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
+from fleetwatch.planner.options import PlannerOptions
+from fleetwatch.planner.result import PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
 
-__all__ = ["HIGHS_EXTRA_OPTIONS", "TIME_FLOW_DEFAULT", "build_model", "extract_routes", "solve_milp"]
+__all__ = ["build_model", "extract_routes", "solve_milp"]
 
 IntArray = npt.NDArray[np.int64]
 
 # HiGHS presolve rule that, with a MIP start, once made 1.16.0 report an objective its
 # solution did not reach (docs/planner.md, "pitfalls").
 _PRESOLVE_RULE_OFF_WITH_START = 32768
-TIME_FLOW_DEFAULT = False
-"""Whether :func:`solve_milp` adds the arc-time flow extension (docs/planner.md)."""
-HIGHS_EXTRA_OPTIONS: dict[str, bool | int | float | str] = {}
-"""Extra HiGHS options set on every solve (benchmark ablations, ``bench/planner.py
---highs-option``); empty by default: no option change measured faster
-(``bench/results/planner.md``, run 4)."""
 # Planned and re-evaluated rewards may differ by solver tolerances only.
 _MISMATCH_REL = 1e-5
 
@@ -62,31 +65,22 @@ def _new_highs() -> Any:
     return h
 
 
-def _shortest(inst: PlanningInstance) -> list[IntArray]:
-    sp = inst.network.shortest_paths
-    out = []
-    for d in inst.drones:
-        if d.origin == d.destination or not np.isfinite(sp.dist_m(d.origin, d.destination)):
-            out.append(np.array([d.origin], dtype=np.int64))
-        else:
-            out.append(sp.path(d.origin, d.destination))
-    return out
-
-
 def extract_routes(
     inst: PlanningInstance, model: MilpModel, values: npt.NDArray[np.float64]
 ) -> tuple[list[IntArray] | None, str]:
-    """Follow ``x`` from every ``O'_k`` to ``D_k``.
+    """Follow ``x`` from every modelled drone's ``O'_k`` to ``D_k``.
 
     Returns
     -------
     tuple
-        ``(routes, "")`` or ``(None, why)`` when a drone's arcs do not form one simple
-        path (broken path, a cycle, or arcs off the path).
+        ``(routes, "")`` with one route per block of ``model.drones`` (in that order),
+        or ``(None, why)`` when a drone's arcs do not form one simple path (broken
+        path, a cycle, or arcs off the path).
     """
     net = inst.network
     routes = []
-    for k, b in enumerate(model.drones):
+    for b in model.drones:
+        k = b.drone
         xv = values[b.x_col : b.x_col + b.arcs.shape[0]]
         chosen = b.arcs[xv > 0.5]
         nxt = np.full(net.n_nodes, -1, dtype=np.int64)
@@ -110,75 +104,79 @@ def extract_routes(
     return routes, ""
 
 
-def _usable(inst: PlanningInstance, routes: list[IntArray] | None) -> bool:
-    if routes is None:
+def _usable(inst: PlanningInstance, routes: list[IntArray] | None, planned: list[int]) -> bool:
+    """Routes for every drone, valid (within budget) for every planned one."""
+    if routes is None or len(routes) != len(inst.drones):
         return False
-    return all(c.ok for c in validate_routes(inst, routes))
+    checks = validate_routes(inst, routes)
+    return all(checks[k].ok for k in planned)
 
 
-def _warm_routes(sub: PlanningInstance, opts: PlannerOptions) -> tuple[list[IntArray], str]:
-    """The fast planner's routes if it exists and succeeds, else the shortest paths."""
+def _warm_routes(
+    inst: PlanningInstance, opts: PlannerOptions, fixed: Mapping[int, IntArray], planned: list[int]
+) -> tuple[list[IntArray] | None, str]:
+    """The fast planner's routes (with ``opts.fast_effort``) if it succeeds, else none."""
     try:
-        from fleetwatch.planner.fast import solve_fast
-    except ImportError:
-        return _shortest(sub), "shortest"
-    try:
-        res = solve_fast(sub, replace(opts, planner="fast"))
+        res = solve_fast(inst, opts, fixed=fixed)
         routes = [np.asarray(r, dtype=np.int64) for r in res.routes]
-        if len(routes) == len(sub.drones) and _usable(sub, routes):
+        if _usable(inst, routes, planned):
             return routes, "fast"
     except Exception:  # a failing warm start must not stop the MILP
         pass
-    return _shortest(sub), "shortest"
+    return None, "failed"
 
 
-def solve_milp(sub: PlanningInstance, opts: PlannerOptions, *, time_flow: bool | None = None) -> PlanResult:
+def solve_milp(
+    instance: PlanningInstance,
+    options: PlannerOptions = PlannerOptions(),
+    *,
+    seed: int = 0,
+    fixed: Mapping[int, IntArray] | None = None,
+) -> PlanResult:
     """Solve the paper's MILP for one cluster on HiGHS.
 
     Parameters
     ----------
-    sub
-        The instance; normally the sub-instance :func:`fleetwatch.planner.plan`
-        passes (drones that need a detour decision). Drones at their destination or
-        whose shortest path exceeds the budget are routed on their shortest path and
-        left out of the model.
-    opts
+    instance
+        The cluster.
+    options
         ``timing``, ``time_limit_s``, ``mip_rel_gap``, ``threads``, ``node_limit``,
-        ``fallback``, ``warm_start``, ``seed``.
-    time_flow
-        Add the arc-time flow extension (:data:`TIME_FLOW_DEFAULT` if ``None``); a
-        switch for the benchmark, the model's optimum is the same either way.
+        ``fallback``, ``warm_start``, ``fast_effort`` (of the warm start) and the
+        :class:`~fleetwatch.planner.options.MilpSettings` in ``options.milp``.
+    seed
+        HiGHS's ``random_seed``.
+    fixed
+        Drones (by index) whose route is given, as :func:`fleetwatch.planner.plan`
+        passes them. ``None``: classify here (drones at their destination, with no
+        slack, over budget or unreachable fly their shortest path).
 
     Returns
     -------
     PlanResult
-        Valid routes in ``sub``'s drone order; ``objective`` re-evaluated on ``sub``,
-        ``objective_planned`` as HiGHS reported it, ``best_bound`` HiGHS's dual bound
-        (an upper bound on the optimum of ``sub``), model size, and ``extra`` with
-        ``mip_nodes``, ``highs_status``, ``timing``, ``build_s``, ``solve_s``,
-        ``warm_start`` and more.
+        Valid routes for every drone; ``objective`` re-evaluated on the whole
+        cluster, ``objective_planned`` as HiGHS reported it, ``best_bound`` HiGHS's
+        dual bound (an upper bound on the cluster's optimum), ``gap``, model size,
+        and ``extra`` with ``mip_nodes``, ``highs_status``, ``timing``, ``build_s``,
+        ``solve_s``, ``warm_start`` and more.
     """
     t0 = time.perf_counter()
-    base = _shortest(sub)
-    sp = sub.network.shortest_paths
-    modelled = [
-        k
-        for k, d in enumerate(sub.drones)
-        if d.origin != d.destination
-        and np.isfinite(sp.dist_m(d.origin, d.destination))
-        and sp.dist_m(d.origin, d.destination) / sub.speed_mps <= d.budget_s + 1e-6
-    ]
+    opts = options
+    base = shortest_routes(instance)
+    if fixed is None:
+        labels = classify(instance, base)
+        fixed = {k: base[k] for k, lab in enumerate(labels) if lab}
+    fixed = {k: np.asarray(r, dtype=np.int64) for k, r in fixed.items()}
+    base = [fixed.get(k, r) for k, r in enumerate(base)]
+    planned = [k for k in range(len(instance.drones)) if k not in fixed]
     extra: dict[str, Any] = {"timing": opts.timing, "fallback_policy": opts.fallback}
-    if not modelled:
+    if not planned:
         return PlanResult(routes=base, status=RouteStatus.TRIVIAL, planner="milp", extra=extra)
-    inst = sub
-    if len(modelled) < len(sub.drones):
-        inst = _fold_fixed(sub, modelled, base)
-        extra["fixed_drones"] = [k for k in range(len(sub.drones)) if k not in modelled]
+    if fixed:
+        extra["fixed_drones"] = sorted(fixed)
 
-    tf = TIME_FLOW_DEFAULT if time_flow is None else time_flow
-    extra["time_flow"] = tf
-    model = build_model(inst, opts.timing, time_flow=tf)
+    extra["time_flow"] = opts.milp.time_flow
+    extra["highs_options"] = list(opts.milp.highs_options)
+    model = build_model(instance, opts.timing, opts.milp, fixed=fixed)
     extra["build_s"] = time.perf_counter() - t0
     extra["dropped_segments"] = model.dropped_segments
     extra["modelled_segments"] = int(model.segs.shape[0])
@@ -186,50 +184,56 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions, *, time_flow: bool |
 
     warm: list[IntArray] | None = None
     if opts.warm_start:
-        warm, extra["warm_start"] = _warm_routes(inst, opts)
+        warm, extra["warm_start"] = _warm_routes(instance, opts, fixed, planned)
+        if warm is None:
+            warm, extra["warm_start"] = base, "shortest"
     else:
         extra["warm_start"] = "none"
 
-    status_h, values, info = _run_highs(model, inst, opts, warm, extra)
+    status_h, values, info = _run_highs(model, instance, opts, seed, warm, extra)
     extra["solve_s"] = info.get("solve_s", 0.0)
+    bound = info.get("bound")
 
-    def finish(routes_m: list[IntArray], status: str, reason: str | None = None) -> PlanResult:
-        routes = list(base)
-        for j, k in enumerate(modelled):
-            routes[k] = routes_m[j]
-        return PlanResult(
+    def finish(routes: list[IntArray], status: str, reason: str | None = None) -> PlanResult:
+        res = PlanResult(
             routes=routes,
             status=status,
             planner="milp",
-            objective=evaluate_routes(sub, routes),
+            objective=evaluate_routes(instance, routes),
             objective_planned=info.get("objective"),
-            best_bound=_bound(info, sub, routes, modelled),
+            best_bound=None if bound is None else float(bound),
             n_vars=model.n_cols,
             n_cons=model.n_rows,
             fallback_reason=reason,
             extra=extra,
         )
+        res.settle_gap(opts.mip_rel_gap, relaxed_model=opts.timing == "paper")
+        return res
 
-    base_m = [base[k] for k in modelled]
     routes_m: list[IntArray] | None = None
     why = ""
     if values is not None:
-        routes_m, why = extract_routes(inst, model, values)
-        if routes_m is not None and not _usable(inst, routes_m):
-            routes_m, why = None, "the solution's routes fail validation"
+        read, why = extract_routes(instance, model, values)
+        if read is not None:
+            routes_m = list(base)
+            for b, r in zip(model.drones, read, strict=True):
+                if not b.fixed:
+                    routes_m[b.drone] = r
+            if not _usable(instance, routes_m, planned):
+                routes_m, why = None, "the solution's routes fail validation"
     proven = status_h == "Optimal"
     if routes_m is not None:
-        real = evaluate_routes(inst, routes_m)
-        planned = info.get("objective")
+        real = evaluate_routes(instance, routes_m)
+        planned_obj = info.get("objective")
         extra["objective_model_routes"] = real
         # Exact timing: planned must equal real. A proven optimum that its own routes
         # do not reach is a solver error (see the pitfalls): do not call it proven.
         if (
             opts.timing == "exact"
-            and planned is not None
-            and real < planned - _MISMATCH_REL * max(1.0, abs(planned))
+            and planned_obj is not None
+            and real < planned_obj - _MISMATCH_REL * max(1.0, abs(planned_obj))
         ):
-            extra["objective_mismatch"] = planned - real
+            extra["objective_mismatch"] = planned_obj - real
             proven = False
     elif values is not None:
         extra["unusable_solution"] = why
@@ -237,22 +241,21 @@ def solve_milp(sub: PlanningInstance, opts: PlannerOptions, *, time_flow: bool |
     if opts.fallback == "paper":
         if proven and routes_m is not None:
             return finish(routes_m, RouteStatus.OPTIMAL)
-        reason = _reason(status_h, routes_m, why, info)
-        return finish(base_m, RouteStatus.FALLBACK, reason)
+        return finish(base, RouteStatus.FALLBACK, _reason(status_h, routes_m, why, info))
 
     # incumbent: best of the MILP's routes, the warm start and the shortest paths.
     cands: list[tuple[float, int, list[IntArray], str]] = []
     if routes_m is not None:
-        cands.append((evaluate_routes(inst, routes_m), 2, routes_m, "milp"))
-    if warm is not None and _usable(inst, warm):
-        cands.append((evaluate_routes(inst, warm), 1, warm, "warm_start"))
-    cands.append((evaluate_routes(inst, base_m), 0, base_m, "shortest"))
+        cands.append((evaluate_routes(instance, routes_m), 2, routes_m, "milp"))
+    if warm is not None and warm is not base and _usable(instance, warm, planned):
+        cands.append((evaluate_routes(instance, warm), 1, warm, "warm_start"))
+    cands.append((evaluate_routes(instance, base), 0, base, "shortest"))
     best = max(cands, key=lambda c: (c[0], c[1]))
     extra["chosen"] = best[3]
     if routes_m is None:
         extra["milp_problem"] = _reason(status_h, routes_m, why, info)
         if best[3] == "shortest":
-            return finish(base_m, RouteStatus.FALLBACK, extra["milp_problem"])
+            return finish(base, RouteStatus.FALLBACK, extra["milp_problem"])
     if proven and routes_m is not None:
         # Proven within the gap; a warm start can only beat the MILP's routes by less
         # than the gap (exact timing) or through the paper timing's overstatement.
@@ -276,36 +279,11 @@ def _reason(status_h: str, routes: list[IntArray] | None, why: str, info: dict[s
     return f"HiGHS status: {status_h}"
 
 
-def _bound(
-    info: dict[str, Any], sub: PlanningInstance, routes: list[IntArray], modelled: list[int]
-) -> float | None:
-    b = info.get("bound")
-    if b is None or not np.isfinite(b):
-        return None
-    if len(modelled) < len(sub.drones):
-        # Fixed drones' own reward lies outside the model; add it so the bound covers sub.
-        fixed = [k for k in range(len(sub.drones)) if k not in modelled]
-        b += evaluate_routes(replace(sub, drones=[sub.drones[k] for k in fixed]), [routes[k] for k in fixed])
-    return float(b)
-
-
-def _fold_fixed(sub: PlanningInstance, modelled: list[int], base: list[IntArray]) -> PlanningInstance:
-    """Sub-instance of the modelled drones; fixed drones' scans become future beliefs."""
-    net = sub.network
-    belief = sub.last_visit.copy()
-    for k, d in enumerate(sub.drones):
-        if k in modelled or base[k].shape[0] < 2:
-            continue
-        arcs = net.arcs_between(base[k][:-1], base[k][1:])
-        t = sub.t_now_s + d.offset_s + np.cumsum(net.arc_length_m[arcs]) / sub.speed_mps
-        np.maximum.at(belief, arcs // 2, t)
-    return replace(sub, drones=[sub.drones[k] for k in modelled], last_visit=belief)
-
-
 def _run_highs(
     model: MilpModel,
     inst: PlanningInstance,
     opts: PlannerOptions,
+    seed: int,
     warm: list[IntArray] | None,
     extra: dict[str, Any],
 ) -> tuple[str, npt.NDArray[np.float64] | None, dict[str, Any]]:
@@ -333,12 +311,12 @@ def _run_highs(
             ("time_limit", float(opts.time_limit_s)),
             ("mip_rel_gap", float(opts.mip_rel_gap)),
             ("threads", int(opts.threads)),
-            ("random_seed", int(opts.seed)),
+            ("random_seed", int(seed)),
         ):
             h.setOptionValue(name, value)
-        if opts.node_limit is not None:
+        if opts.node_limit:
             h.setOptionValue("mip_max_nodes", int(opts.node_limit))
-        for extra_name, extra_value in HIGHS_EXTRA_OPTIONS.items():
+        for extra_name, extra_value in opts.milp.highs_items():
             if h.setOptionValue(extra_name, extra_value) == highspy.HighsStatus.kError:
                 info["error"] = f"HiGHS rejected option {extra_name} = {extra_value!r}"
                 return "Error", None, info

@@ -1,4 +1,4 @@
-"""Planner options and results."""
+"""Planner results and their status labels."""
 
 from __future__ import annotations
 
@@ -8,14 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch._errors import ConfigError
-
-__all__ = ["PLANNERS", "PlanResult", "PlannerOptions", "RouteStatus"]
-
-PLANNERS = ("milp", "fast", "shortest")
-TIMINGS = ("paper", "exact")
-FALLBACKS = ("paper", "incumbent")
-FAST_EFFORTS = ("default", "thorough")
+__all__ = ["PlanResult", "RouteStatus"]
 
 
 class RouteStatus:
@@ -30,69 +23,6 @@ class RouteStatus:
     EMPTY = "empty"  # no drone to plan
     UNREACHABLE = "unreachable"  # a destination cannot be reached at all
     OVER_BUDGET = "over_budget"  # even the shortest path exceeds a drone's budget
-
-
-@dataclass(frozen=True)
-class PlannerOptions:
-    """How to plan.
-
-    Attributes
-    ----------
-    planner
-        ``milp`` (the paper's MILP on HiGHS), ``fast`` (heuristic) or ``shortest``.
-    timing
-        MILP arrival-time model: ``exact`` (arrival = flown time) or ``paper``
-        (only bounded below, as written in the paper).
-    time_limit_s
-        Wall-clock limit of one MILP solve.
-    mip_rel_gap
-        Relative gap at which HiGHS stops and reports optimal.
-    threads
-        HiGHS threads.
-    node_limit
-        Deterministic work limit (branch-and-bound nodes); ``None`` for none.
-    fallback
-        ``paper``: shortest paths unless proven optimal (Algorithm 1);
-        ``incumbent``: best feasible solution found, else shortest paths.
-    warm_start
-        Give the MILP a starting solution (the fast planner's).
-    seed
-        Seed of any randomised choice in a planner.
-    fast_effort
-        Fast planner effort: ``default`` (the benchmarked ≤ 50 ms setting) or
-        ``thorough`` (for K = 3 also a reversed drone order and a kick; about twice the
-        time, p90 gap to the MILP 2.3 % → 0.25 % on the 805-node grid; see
-        ``docs/fast-planner.md``).
-    """
-
-    planner: str = "fast"
-    timing: str = "exact"
-    time_limit_s: float = 30.0
-    mip_rel_gap: float = 1e-4
-    threads: int = 1
-    node_limit: int | None = None
-    fallback: str = "incumbent"
-    warm_start: bool = True
-    seed: int = 0
-    fast_effort: str = "default"
-
-    def __post_init__(self) -> None:
-        if self.fast_effort not in FAST_EFFORTS:
-            raise ConfigError(f"unknown fast_effort {self.fast_effort!r}; use default or thorough")
-        if self.planner not in PLANNERS:
-            raise ConfigError(f"unknown planner {self.planner!r}; use one of {', '.join(PLANNERS)}")
-        if self.timing not in TIMINGS:
-            raise ConfigError(f"unknown timing {self.timing!r}; use paper or exact")
-        if self.fallback not in FALLBACKS:
-            raise ConfigError(f"unknown fallback {self.fallback!r}; use paper or incumbent")
-        if not self.time_limit_s > 0:
-            raise ConfigError(f"time limit must be positive, got {self.time_limit_s}")
-        if not 0 <= self.mip_rel_gap < 1:
-            raise ConfigError(f"mip_rel_gap must be in [0, 1), got {self.mip_rel_gap}")
-        if self.threads < 1:
-            raise ConfigError(f"threads must be ≥ 1, got {self.threads}")
-        if self.node_limit is not None and self.node_limit < 1:
-            raise ConfigError(f"node_limit must be ≥ 1, got {self.node_limit}")
 
 
 @dataclass
@@ -143,6 +73,33 @@ class PlanResult:
     drone_status: list[str] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
 
+    def settle_gap(self, mip_rel_gap: float, *, relaxed_model: bool = False) -> None:
+        """Set :attr:`gap` from :attr:`best_bound` and :attr:`objective`; keep
+        ``optimal`` only if the bound backs it within ``mip_rel_gap``.
+
+        ``optimal`` promises that the routes are proven within the relative gap of the
+        optimum of the whole cluster's model, so the gap must agree; a solver's claim
+        the numbers do not back becomes ``feasible``, with the gap found in
+        ``extra["unconfirmed_optimal_gap"]``. With ``relaxed_model`` (the MILP's paper
+        timing, whose planned reward may exceed what its routes earn) the check is
+        against the model's own objective :attr:`objective_planned`; :attr:`gap`
+        stays the gap to the re-evaluated objective and may exceed ``mip_rel_gap`` by
+        that overstatement.
+        """
+        if self.best_bound is None:
+            self.gap = None
+            return
+        self.gap = _rel_gap(self.best_bound, self.objective)
+        check = self.gap
+        if relaxed_model and self.objective_planned is not None:
+            check = _rel_gap(self.best_bound, self.objective_planned)
+        # HiGHS measures its gap relative to the larger of bound and objective; ours is
+        # relative to the objective, hence the 1 / (1 − g) and a rounding allowance.
+        limit = mip_rel_gap / (1.0 - mip_rel_gap) + 1e-7
+        if self.status == RouteStatus.OPTIMAL and check > limit:
+            self.status = RouteStatus.FEASIBLE
+            self.extra["unconfirmed_optimal_gap"] = check
+
     def to_json_dict(self) -> dict[str, Any]:
         """Plain dictionary for JSON output."""
         return {
@@ -161,3 +118,7 @@ class PlanResult:
             "routes": [[int(v) for v in r] for r in self.routes],
             "extra": self.extra,
         }
+
+
+def _rel_gap(bound: float, value: float) -> float:
+    return max(0.0, bound - value) / max(abs(value), 1e-9)

@@ -21,6 +21,7 @@ from fleetwatch.planner.instance import PlanningInstance
 __all__ = ["RouteCheck", "evaluate_routes", "scan_times", "validate_routes"]
 
 BUDGET_TOL_S = 1e-6
+"""A route within ``budget_s + BUDGET_TOL_S`` seconds is within budget (float sums)."""
 
 
 @dataclass(frozen=True)
@@ -126,4 +127,5 @@ def evaluate_routes(instance: PlanningInstance, routes: Sequence[npt.ArrayLike])
     seen = np.isfinite(t)
     info = instance.info
     age = np.maximum(t[seen] - instance.last_visit[seen], 0.0)
+    # Eq. 1 written out again on purpose: the judge of every planner shares no code with them.
     return float(np.minimum(info.beta[seen] * info.length_m[seen] * age, info.r_max[seen]).sum())

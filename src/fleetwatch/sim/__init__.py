@@ -23,7 +23,7 @@ from typing import Any
 from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES, Parameters
-from fleetwatch.planner.result import PlannerOptions
+from fleetwatch.planner import PlannerOptions
 from fleetwatch.sim.metrics import RECOMPUTED_KEYS, recompute_metrics
 from fleetwatch.sim.outputs import write_run, write_strategy
 from fleetwatch.sim.simulator import (

@@ -6,8 +6,10 @@ each cluster's chunks in sequence (later chunks see the earlier chunks' planned 
 and, with ``workers > 1`` and at least two clusters to plan, maps the clusters over a
 process pool. The simulator applies the results in the fixed cluster order, so routes,
 logs and metrics are identical to a serial run (only the measured CPU and wall times
-of the calls differ). The pool starts on first use (``spawn``), receives the network
-and information model once, and is closed with :meth:`ClusterPlanner.close`.
+of the calls differ). The pool starts on first use (``spawn``), receives the network,
+the information model, the planner options and the seed once, and is closed with
+:meth:`ClusterPlanner.close`. Every planner setting travels in the options object,
+so a worker plans exactly as the parent would.
 """
 
 from __future__ import annotations
@@ -25,9 +27,8 @@ import numpy.typing as npt
 from fleetwatch._errors import FleetwatchWarning
 from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
-from fleetwatch.planner import plan
+from fleetwatch.planner import PlannerOptions, PlanResult, plan
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
-from fleetwatch.planner.result import PlannerOptions, PlanResult
 from fleetwatch.planner.validate import scan_times
 
 __all__ = ["ClusterPlanner", "plan_chunked"]
@@ -45,6 +46,8 @@ def plan_chunked(
     speed_mps: float,
     job: Job,
     results: Iterator[PlanResult] | None = None,
+    *,
+    seed: int = 0,
 ) -> list[tuple[PlanningInstance, PlanResult]]:
     """Plan one cluster's chunks in order; later chunks see earlier chunks' visits.
 
@@ -57,6 +60,8 @@ def plan_chunked(
     results
         Results computed elsewhere (a worker process) to replay instead of planning:
         the instances are rebuilt exactly as the planning run built them.
+    seed
+        The planner's seed (the run's).
 
     Returns
     -------
@@ -75,7 +80,7 @@ def plan_chunked(
             info=info,
             speed_mps=speed_mps,
         )
-        res = plan(inst, opts) if results is None else next(results)
+        res = plan(inst, opts, seed=seed) if results is None else next(results)
         out.append((inst, res))
         st = scan_times(inst, res.routes)
         seen = np.where(np.isfinite(st), np.maximum(seen, st), seen)
@@ -87,15 +92,16 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(
-    network: RoadNetwork, info: InformationModel, opts: PlannerOptions, speed_mps: float
+    network: RoadNetwork, info: InformationModel, opts: PlannerOptions, speed_mps: float, seed: int
 ) -> None:
-    _WORKER.update(network=network, info=info, opts=opts, speed=speed_mps)
+    _WORKER.update(network=network, info=info, opts=opts, speed=speed_mps, seed=seed)
 
 
 def _worker_plan(args: tuple[float, Job]) -> list[PlanResult]:
     t_now_s, job = args
     w = _WORKER
-    return [res for _, res in plan_chunked(w["network"], w["info"], w["opts"], t_now_s, w["speed"], job)]
+    out = plan_chunked(w["network"], w["info"], w["opts"], t_now_s, w["speed"], job, seed=w["seed"])
+    return [res for _, res in out]
 
 
 class ClusterPlanner:
@@ -107,6 +113,8 @@ class ClusterPlanner:
         Shared by every call of the run.
     workers
         Processes for independent clusters (1: serial, no pool).
+    seed
+        The planner's seed (the run's).
     """
 
     def __init__(
@@ -116,12 +124,15 @@ class ClusterPlanner:
         opts: PlannerOptions,
         speed_mps: float,
         workers: int = 1,
+        *,
+        seed: int = 0,
     ) -> None:
         self.network = network
         self.info = info
         self.opts = opts
         self.speed = speed_mps
         self.workers = workers
+        self.seed = seed
         self._pool: ProcessPoolExecutor | None = None
 
     def plan_many(
@@ -135,7 +146,7 @@ class ClusterPlanner:
                 max_workers=self.workers,
                 mp_context=multiprocessing.get_context("spawn"),
                 initializer=_init_worker,
-                initargs=(self.network, self.info, self.opts, self.speed),
+                initargs=(self.network, self.info, self.opts, self.speed, self.seed),
             )
         try:
             remote = list(self._pool.map(_worker_plan, [(t_now_s, job) for job in jobs]))
@@ -156,7 +167,7 @@ class ClusterPlanner:
     def _plan(
         self, t_now_s: float, job: Job, results: Iterator[PlanResult] | None = None
     ) -> list[tuple[PlanningInstance, PlanResult]]:
-        return plan_chunked(self.network, self.info, self.opts, t_now_s, self.speed, job, results)
+        return plan_chunked(self.network, self.info, self.opts, t_now_s, self.speed, job, results, seed=self.seed)
 
     def close(self) -> None:
         """Shut the worker pool down (if one was started)."""

@@ -29,7 +29,7 @@ from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
 from fleetwatch.planner import shortest_routes
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
-from fleetwatch.planner.result import PlannerOptions, PlanResult
+from fleetwatch.planner import PlannerOptions, PlanResult
 from fleetwatch.planner.validate import evaluate_routes
 from fleetwatch.sim.clusters import components, groups, new_join_clusters
 from fleetwatch.sim.demand import Orders, make_orders
@@ -39,7 +39,6 @@ from fleetwatch.sim.parallel import ClusterPlanner
 from fleetwatch.sim.strategies import (
     check_strategy,
     chunks,
-    planner_options,
     uses_comm,
 )
 
@@ -148,7 +147,7 @@ def simulate(
     check_strategy(strategy)
     net = network if network is not None else load_run_network(params.network)
     inf = info if info is not None else build_information(net, params)
-    opts = planner if planner is not None else planner_options(params)
+    opts = planner if planner is not None else params.planner
     # One generator per run; children for the fleet and the demand so that both are
     # identical across strategies for one seed.
     root = np.random.default_rng(params.seed)
@@ -197,7 +196,7 @@ class _Sim:
         self.margin = params.simulation.reserve_margin_pct
         self.chunk = params.simulation.chunk_size
         self.cluster_planner = ClusterPlanner(
-            network, info, opts, self.speed, params.simulation.planner_workers
+            network, info, opts, self.speed, params.simulation.planner_workers, seed=params.seed
         )
 
         n = params.fleet.n_drones

@@ -17,10 +17,9 @@ from collections.abc import Sequence
 from typing import TypeVar
 
 from fleetwatch._errors import ConfigError
-from fleetwatch.params import STRATEGIES, Parameters
-from fleetwatch.planner.result import PlannerOptions
+from fleetwatch.params import STRATEGIES
 
-__all__ = ["STRATEGIES", "check_strategy", "chunks", "planner_options", "uses_comm", "uses_planner"]
+__all__ = ["STRATEGIES", "check_strategy", "chunks", "uses_comm", "uses_planner"]
 
 T = TypeVar("T")
 
@@ -40,23 +39,6 @@ def uses_planner(strategy: str) -> bool:
 def uses_comm(strategy: str) -> bool:
     """Whether the strategy uses range-limited communication (cluster detection)."""
     return strategy == "decentralized"
-
-
-def planner_options(params: Parameters) -> PlannerOptions:
-    """The :class:`PlannerOptions` of a run's ``[planner]`` section."""
-    p = params.planner
-    return PlannerOptions(
-        planner=p.planner,
-        timing=p.timing,
-        time_limit_s=p.time_limit_s,
-        mip_rel_gap=p.mip_rel_gap,
-        threads=p.threads,
-        node_limit=p.node_limit or None,
-        fallback=p.fallback,
-        warm_start=p.warm_start,
-        seed=params.seed,
-        fast_effort=p.fast_effort,
-    )
 
 
 def chunks(items: Sequence[T], size: int) -> list[list[T]]:
