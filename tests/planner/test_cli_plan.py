@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fleetwatch import PlanningError
 from fleetwatch.cli import main
 from fleetwatch.planner.examples import tiny_grid_instance
 from fleetwatch.planner.instance import PlanningInstance
@@ -77,3 +78,42 @@ def test_example_on_the_real_eixample(tmp_path: Path) -> None:
     inst = PlanningInstance.load(out)
     assert inst.network.n_nodes == 641
     assert np.all(np.isfinite(inst.last_visit))
+
+
+def test_planner_flags_reach_the_planner(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--fast-effort, --milp-time-flow and --highs-option are flags of the command, and
+    the default planner is the library's (fast)."""
+    path = tmp_path / "tiny.json"
+    tiny_grid_instance(2).save(path)
+    assert main(["plan", str(path), "--json", "--fast-effort", "thorough"]) == 0
+    assert json.loads(capsys.readouterr().out)["planner"] == "fast"
+    argv = ["plan", str(path), "--json", "--planner", "milp", "--milp-time-flow", "--highs-option", "presolve=off"]
+    assert main(argv) == 0
+    extra = json.loads(capsys.readouterr().out)["extra"]
+    assert extra["time_flow"] is True and extra["highs_options"] == ["presolve=off"]
+
+
+def test_example_into_a_missing_folder_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--example OUT where OUT's folder does not exist: one line on stderr, exit 2."""
+    assert main(["plan", "--example", str(tmp_path / "absent" / "ex.json")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("fleetwatch: error:") and "\n" not in err and "does not exist" in err
+
+
+def test_unknown_instance_version_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """An instance of format version 99 is refused, not solved as version 1."""
+    data = tiny_grid_instance(1).to_json_dict()
+    data["version"] = 99
+    path = tmp_path / "v99.json"
+    path.write_text(json.dumps(data), encoding="utf-8")
+    assert main(["plan", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "version 99 is not supported" in err and "\n" not in err
+    with pytest.raises(PlanningError, match="version 99"):
+        PlanningInstance.from_json_dict(data)
+
+
+def test_save_into_a_missing_folder_is_a_planning_error(tmp_path: Path) -> None:
+    """PlanningInstance.save names the missing folder instead of a traceback."""
+    with pytest.raises(PlanningError, match="does not exist"):
+        tiny_grid_instance(1).save(tmp_path / "absent" / "x.json")
