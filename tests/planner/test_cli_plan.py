@@ -39,7 +39,9 @@ def test_milp_text_output_on_a_tiny_instance(tmp_path: Path, capsys: pytest.Capt
     text = capsys.readouterr().out
     for word in ("status     optimal", "re-evaluated", "planned", "bound", "gap", "drone 0", "drone 1"):
         assert word in text
-    assert main(["plan", str(path), "--planner", "milp", "--json", "--gap", "0.01", "--node-limit", "100"]) == 0
+    assert (
+        main(["plan", str(path), "--planner", "milp", "--json", "--gap", "0.01", "--node-limit", "100"]) == 0
+    )
     res = json.loads(capsys.readouterr().out)
     assert res["planner"] == "milp" and res["timing"] == "exact"
     assert res["objective"] == pytest.approx(res["objective_planned"], rel=1e-6)
@@ -87,20 +89,33 @@ def test_planner_flags_reach_the_planner(tmp_path: Path, capsys: pytest.CaptureF
     tiny_grid_instance(2).save(path)
     assert main(["plan", str(path), "--json", "--fast-effort", "thorough"]) == 0
     assert json.loads(capsys.readouterr().out)["planner"] == "fast"
-    argv = ["plan", str(path), "--json", "--planner", "milp", "--milp-time-flow", "--highs-option", "presolve=off"]
+    argv = [
+        "plan",
+        str(path),
+        "--json",
+        "--planner",
+        "milp",
+        "--milp-time-flow",
+        "--highs-option",
+        "presolve=off",
+    ]
     assert main(argv) == 0
     extra = json.loads(capsys.readouterr().out)["extra"]
     assert extra["time_flow"] is True and extra["highs_options"] == ["presolve=off"]
 
 
-def test_example_into_a_missing_folder_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_example_into_a_missing_folder_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """--example OUT where OUT's folder does not exist: one line on stderr, exit 2."""
     assert main(["plan", "--example", str(tmp_path / "absent" / "ex.json")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("fleetwatch: error:") and "\n" not in err and "does not exist" in err
 
 
-def test_unknown_instance_version_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_unknown_instance_version_is_one_line_exit_2(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     """An instance of format version 99 is refused, not solved as version 1."""
     data = tiny_grid_instance(1).to_json_dict()
     data["version"] = 99

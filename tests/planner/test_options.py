@@ -51,7 +51,12 @@ def test_highs_options_need_name_equals_value() -> None:
         MilpSettings(highs_options=("presolve",))
     s = MilpSettings(highs_options=["presolve=off", "mip_heuristic_effort=0.5", "mip_max_leaves=7", "x=true"])
     assert s.highs_options == ("presolve=off", "mip_heuristic_effort=0.5", "mip_max_leaves=7", "x=true")
-    assert s.highs_items() == [("presolve", "off"), ("mip_heuristic_effort", 0.5), ("mip_max_leaves", 7), ("x", True)]
+    assert s.highs_items() == [
+        ("presolve", "off"),
+        ("mip_heuristic_effort", 0.5),
+        ("mip_max_leaves", 7),
+        ("x", True),
+    ]
 
 
 def test_toml_planner_section_and_milp_subtable(tmp_path: Path) -> None:
@@ -133,5 +138,5 @@ def test_flags_are_built_from_the_fields() -> None:
 
 def test_flag_values_are_checked_like_the_config() -> None:
     """A flag out of range is the same one-line ConfigError as in a config file."""
-    with pytest.raises(ConfigError, match="time_limit_s = -1.0 is out of range"):
+    with pytest.raises(ConfigError, match=r"time_limit_s = -1\.0 is out of range"):
         planner_options_from_args(_parse(["--time-limit", "-1"]))

@@ -88,13 +88,17 @@ MILP = PlannerOptions(planner="milp", time_limit_s=10.0, warm_start=False)
 def _double(result: Callable[[PlanningInstance], PlanResult]) -> Callable[..., PlanResult]:
     """A test double of the planner dispatch that answers with ``result(instance)``."""
 
-    def solve(instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, Any]) -> PlanResult:
+    def solve(
+        instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, Any]
+    ) -> PlanResult:
         return result(instance)
 
     return solve
 
 
-def test_solver_error_falls_back_to_shortest_paths(tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_solver_error_falls_back_to_shortest_paths(
+    tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A planner that raises: shortest paths, status fallback, the exception as reason."""
 
     def boom(instance: PlanningInstance) -> PlanResult:
@@ -109,7 +113,9 @@ def test_solver_error_falls_back_to_shortest_paths(tiny2: PlanningInstance, monk
     assert res.objective == pytest.approx(evaluate_routes(tiny2, shortest_routes(tiny2)))
 
 
-def test_invalid_solution_falls_back_and_says_why(tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_invalid_solution_falls_back_and_says_why(
+    tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """A planner whose route for drone 1 ends at the wrong node is not trusted."""
 
     def broken(instance: PlanningInstance) -> PlanResult:
@@ -133,7 +139,9 @@ def test_route_for_a_fixed_drone_must_be_its_shortest_path(monkeypatch: pytest.M
     inst = _grid_instance(drones)
 
     def moves_fixed(instance: PlanningInstance) -> PlanResult:
-        return PlanResult(routes=[np.array([0, 3, 4, 5, 2]), np.array([0, 1, 2, 5, 8])], status="heuristic", planner="fast")
+        return PlanResult(
+            routes=[np.array([0, 3, 4, 5, 2]), np.array([0, 1, 2, 5, 8])], status="heuristic", planner="fast"
+        )
 
     monkeypatch.setattr(PLAN_MODULE, "_solve", _double(moves_fixed))
     res = plan(inst, PlannerOptions())
@@ -141,7 +149,9 @@ def test_route_for_a_fixed_drone_must_be_its_shortest_path(monkeypatch: pytest.M
     assert res.fallback_reason is not None and "drone 0: a fixed (over_budget) drone" in res.fallback_reason
 
 
-def test_time_out_without_incumbent_falls_back(tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_time_out_without_incumbent_falls_back(
+    tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
+) -> None:
     """HiGHS stops at its time limit with no solution and no warm start: shortest paths,
     and the reason names the time limit."""
     milp_mod = importlib.import_module("fleetwatch.planner.milp")

@@ -22,7 +22,9 @@ from fleetwatch.planner.validate import evaluate_routes
     ],
     ids=["empty", "wrong-start", "wrong-end", "not-simple", "unknown-node", "disconnected", "over-budget"],
 )
-def test_each_bad_route_is_rejected_with_its_reason(tiny1: PlanningInstance, route: list[int], reason: str) -> None:
+def test_each_bad_route_is_rejected_with_its_reason(
+    tiny1: PlanningInstance, route: list[int], reason: str
+) -> None:
     """Drone 4→7 (3 × 4 grid, 100 m blocks, 10 m/s, budget cut to 30 s): one hand-made
     bad route per rule, rejected with the matching reason."""
     inst = PlanningInstance(

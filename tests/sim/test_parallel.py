@@ -21,7 +21,9 @@ def test_milp_settings_reach_the_worker_processes() -> None:
     finally:
         pool.close()
     assert pool.workers == 2  # the pool really ran (no serial fallback)
-    serial = ClusterPlanner(inst.network, inst.info, opts, inst.speed_mps, seed=3).plan_many(inst.t_now_s, jobs)
+    serial = ClusterPlanner(inst.network, inst.info, opts, inst.speed_mps, seed=3).plan_many(
+        inst.t_now_s, jobs
+    )
     for (_, res), (_, ref) in zip([r[0] for r in remote], [r[0] for r in serial], strict=True):
         assert res.extra["time_flow"] is True
         assert res.extra["highs_options"] == ["mip_heuristic_effort=0.0"]

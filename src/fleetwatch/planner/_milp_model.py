@@ -39,6 +39,7 @@ FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 BoolArray = npt.NDArray[np.bool_]
 
+_DEFAULT_SETTINGS = MilpSettings()
 
 
 @dataclass
@@ -127,7 +128,9 @@ def prune(inst: PlanningInstance, k: int) -> tuple[IntArray, IntArray, FloatArra
     return arcs, nodes, d_o, d_d
 
 
-def _fixed_block(inst: PlanningInstance, k: int, route: IntArray) -> tuple[IntArray, IntArray, FloatArray, float]:
+def _fixed_block(
+    inst: PlanningInstance, k: int, route: IntArray
+) -> tuple[IntArray, IntArray, FloatArray, float]:
     """Arcs (sorted), nodes (sorted), arrival times per node and flown time of a fixed route."""
     net = inst.network
     d = inst.drones[k]
@@ -141,7 +144,7 @@ def _fixed_block(inst: PlanningInstance, k: int, route: IntArray) -> tuple[IntAr
 def build_model(
     inst: PlanningInstance,
     timing: str,
-    settings: MilpSettings = MilpSettings(),
+    settings: MilpSettings = _DEFAULT_SETTINGS,
     *,
     fixed: Mapping[int, IntArray] | None = None,
 ) -> MilpModel:

@@ -58,6 +58,8 @@ __all__ = ["FastSettings", "solve_fast"]
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
+_DEFAULT_OPTIONS = PlannerOptions()
+
 
 @dataclass
 class _Drone:
@@ -343,9 +345,7 @@ class _Search:
         self.t_fixed = t_fixed
         self.K = len(inst.drones)
         self.preps = [_prepare(inst, k) for k in range(self.K)]
-        self.shortest = [
-            _cand(p, p.g2l[r]) for p, r in zip(self.preps, shortest_routes(inst), strict=True)
-        ]
+        self.shortest = [_cand(p, p.g2l[r]) for p, r in zip(self.preps, shortest_routes(inst), strict=True)]
         # memo: (drone, the others' scans it can see) -> route planned against them.
         self.memo: dict[tuple[int, bytes], _Cand] = {}
         self.kseg = [np.unique(p.seg) for p in self.preps]
@@ -540,7 +540,7 @@ def fixed_scan_times(instance: PlanningInstance, fixed: Mapping[int, IntArray]) 
 
 def solve_fast(
     instance: PlanningInstance,
-    options: PlannerOptions = PlannerOptions(),
+    options: PlannerOptions = _DEFAULT_OPTIONS,
     settings: FastSettings | None = None,
     *,
     seed: int = 0,
@@ -610,7 +610,9 @@ def solve_fast(
             break
 
     def full(planned_routes: list[IntArray]) -> list[IntArray]:
-        out = [np.asarray(fixed[k], dtype=np.int64) if k in fixed else None for k in range(len(instance.drones))]
+        out = [
+            np.asarray(fixed[k], dtype=np.int64) if k in fixed else None for k in range(len(instance.drones))
+        ]
         for j, k in enumerate(planned):
             out[k] = planned_routes[j]
         return [r for r in out if r is not None]

@@ -49,6 +49,8 @@ __all__ = ["build_model", "extract_routes", "solve_milp"]
 
 IntArray = npt.NDArray[np.int64]
 
+_DEFAULT_OPTIONS = PlannerOptions()
+
 # HiGHS presolve rule that, with a MIP start, once made 1.16.0 report an objective its
 # solution did not reach (docs/planner.md, "pitfalls").
 _PRESOLVE_RULE_OFF_WITH_START = 32768
@@ -128,7 +130,7 @@ def _warm_routes(
 
 def solve_milp(
     instance: PlanningInstance,
-    options: PlannerOptions = PlannerOptions(),
+    options: PlannerOptions = _DEFAULT_OPTIONS,
     *,
     seed: int = 0,
     fixed: Mapping[int, IntArray] | None = None,

@@ -153,7 +153,9 @@ class MilpSettings:
         for item in self.highs_options:
             name, sep, _ = item.partition("=")
             if not sep or not name.strip():
-                raise ConfigError(f"planner.milp.highs_options: {item!r} is not NAME=VALUE; write e.g. presolve=off")
+                raise ConfigError(
+                    f"planner.milp.highs_options: {item!r} is not NAME=VALUE; write e.g. presolve=off"
+                )
 
     def highs_items(self) -> list[tuple[str, bool | int | float | str]]:
         """The extra HiGHS options as ``(name, typed value)`` pairs, in order."""
@@ -206,7 +208,9 @@ class PlannerOptions:
     mip_rel_gap: float = spec(1e-4, lo=0.0, hi=0.999, doc="relative MILP gap to stop at", flag="--gap")
     threads: int = spec(1, lo=1, doc="HiGHS threads")
     node_limit: int = spec(0, lo=0, doc="branch-and-bound node limit (0: none)")
-    fallback: str = spec("incumbent", choices=FALLBACKS, doc="what to fly when the MILP is not proven optimal")
+    fallback: str = spec(
+        "incumbent", choices=FALLBACKS, doc="what to fly when the MILP is not proven optimal"
+    )
     warm_start: bool = spec(True, doc="start the MILP from the fast planner's routes")
     fast_effort: str = spec("default", choices=tuple(FAST_EFFORTS), doc="fast planner's search effort")
     milp: MilpSettings = field(default_factory=MilpSettings)

@@ -40,7 +40,9 @@ _DEFAULT_OPTIONS = PlannerOptions()
 IntArray = npt.NDArray[np.int64]
 
 
-def plan(instance: PlanningInstance, options: PlannerOptions = _DEFAULT_OPTIONS, *, seed: int = 0) -> PlanResult:
+def plan(
+    instance: PlanningInstance, options: PlannerOptions = _DEFAULT_OPTIONS, *, seed: int = 0
+) -> PlanResult:
     """Plan the routes of one cluster.
 
     Parameters

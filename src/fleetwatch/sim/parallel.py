@@ -167,7 +167,9 @@ class ClusterPlanner:
     def _plan(
         self, t_now_s: float, job: Job, results: Iterator[PlanResult] | None = None
     ) -> list[tuple[PlanningInstance, PlanResult]]:
-        return plan_chunked(self.network, self.info, self.opts, t_now_s, self.speed, job, results, seed=self.seed)
+        return plan_chunked(
+            self.network, self.info, self.opts, t_now_s, self.speed, job, results, seed=self.seed
+        )
 
     def close(self) -> None:
         """Shut the worker pool down (if one was started)."""

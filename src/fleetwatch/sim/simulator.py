@@ -27,9 +27,8 @@ import numpy.typing as npt
 from fleetwatch.information import InformationModel, beta_from_spec
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
-from fleetwatch.planner import shortest_routes
+from fleetwatch.planner import PlannerOptions, PlanResult, shortest_routes
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
-from fleetwatch.planner import PlannerOptions, PlanResult
 from fleetwatch.planner.validate import evaluate_routes
 from fleetwatch.sim.clusters import components, groups, new_join_clusters
 from fleetwatch.sim.demand import Orders, make_orders
