@@ -42,9 +42,17 @@ import numpy as np
 
 from fleetwatch.eixample import eixample_network
 from fleetwatch.network import RoadNetwork
-from fleetwatch.planner import PlannerOptions, evaluate_routes, plan, shortest_routes
-from fleetwatch.planner import fast as _fast
+from fleetwatch.planner import (
+    FastSettings,
+    PlannerOptions,
+    PlanResult,
+    evaluate_routes,
+    plan,
+    shortest_routes,
+)
+from fleetwatch.planner._ellipse import classify
 from fleetwatch.planner.examples import random_cluster_instance
+from fleetwatch.planner.fast import solve_fast
 from fleetwatch.planner.instance import PlanningInstance
 
 __all__ = ["main"]
@@ -79,6 +87,19 @@ def _q(a: np.ndarray[Any, Any], q: float) -> float:
     return float(np.quantile(a, q)) if a.size else float("nan")
 
 
+def _plan_fast(inst: PlanningInstance, opts: PlannerOptions, settings: FastSettings | None) -> PlanResult:
+    """``plan(inst, opts)``, or with ``--set`` overrides the same steps with the given
+    tuning (plan() takes only the named efforts): classify, then the fast planner with
+    the fixed drones' routes."""
+    if settings is None:
+        return plan(inst, opts)
+    base = shortest_routes(inst)
+    fixed = {k: base[k] for k, lab in enumerate(classify(inst, base)) if lab}
+    if len(fixed) == len(base):
+        return plan(inst, opts)
+    return solve_fast(inst, opts, settings, fixed=fixed)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print a markdown table (see the module docstring)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -111,9 +132,8 @@ def main(argv: list[str] | None = None) -> int:
     for item in args.set:
         name, _, value = item.partition("=")
         overrides[name] = ast.literal_eval(value)
-    if overrides:
-        # plan() calls solve_fast without settings, which then reads this default.
-        _fast.DEFAULT_SETTINGS = replace(_fast.DEFAULT_SETTINGS, **overrides)
+    fast = PlannerOptions(planner="fast")
+    settings = replace(fast.fast_settings, **overrides) if overrides else None
     cache: dict[str, Any] = {}
     if args.milp_cache is not None and args.milp_cache.is_file():
         cache = json.loads(args.milp_cache.read_text(encoding="utf-8"))
@@ -123,7 +143,7 @@ def main(argv: list[str] | None = None) -> int:
         f", load average at start {os.getloadavg()[0]:.2f}"
     )
     if overrides:
-        print(f"settings: {_fast.DEFAULT_SETTINGS}")
+        print(f"settings: {settings}")
     print()
     print(
         "| network | K | n | wall median / p90 / max (ms) | CPU median (ms) | MILP proven "
@@ -131,7 +151,6 @@ def main(argv: list[str] | None = None) -> int:
         "| shortest / fast median |"
     )
     print("|---|---|---|---|---|---|---|---|---|---|")
-    fast = PlannerOptions(planner="fast")
     for which in args.network:
         net = eixample_network() if which == "grid" else _real_network(args.data_dir)
         _ = net.shortest_paths.row_m(0)  # build the all-pairs table before timing
@@ -143,7 +162,7 @@ def main(argv: list[str] | None = None) -> int:
                 best_wall, best_cpu, res = np.inf, np.inf, None
                 for _ in range(max(1, args.repeat)):
                     w, c = time.perf_counter(), time.process_time()
-                    res = plan(inst, fast)
+                    res = _plan_fast(inst, fast, settings)
                     best_wall = min(best_wall, time.perf_counter() - w)
                     best_cpu = min(best_cpu, time.process_time() - c)
                 assert res is not None

@@ -34,7 +34,8 @@ from typing import Any
 
 import numpy as np
 
-from fleetwatch.planner import PlannerOptions, plan
+from fleetwatch import ConfigError
+from fleetwatch.planner import MilpSettings, PlannerOptions, plan
 from fleetwatch.planner.examples import random_cluster_instance
 from fleetwatch.planner.instance import PlanningInstance
 
@@ -64,7 +65,7 @@ def _networks(names: list[str]) -> list[tuple[str, Any]]:
     return out
 
 
-def _options(name: str, args: argparse.Namespace) -> tuple[PlannerOptions, dict[str, Any]]:
+def _options(name: str, args: argparse.Namespace) -> PlannerOptions:
     base = PlannerOptions(
         planner="milp",
         time_limit_s=args.time_limit,
@@ -72,33 +73,23 @@ def _options(name: str, args: argparse.Namespace) -> tuple[PlannerOptions, dict[
         threads=args.threads,
         fallback="incumbent",
         warm_start=not args.no_warm_start,
+        milp=MilpSettings(highs_options=tuple(args.highs_option)),
     )
     if name == "milp-exact":
-        return replace(base, timing="exact"), {}
+        return replace(base, timing="exact")
     if name == "milp-paper":
-        return replace(base, timing="paper"), {}
+        return replace(base, timing="paper")
     if name == "milp-exact-tf":
-        return replace(base, timing="exact"), {"time_flow": True}
+        return replace(base, timing="exact", milp=replace(base.milp, time_flow=True))
     if name == "fast":
-        return replace(base, planner="fast"), {}
+        return replace(base, planner="fast")
     if name == "shortest":
-        return replace(base, planner="shortest"), {}
+        return replace(base, planner="shortest")
     raise SystemExit(f"unknown planner {name!r}; use {', '.join(PLANNERS)}")
 
 
 def _run(inst: PlanningInstance, name: str, args: argparse.Namespace) -> dict[str, Any]:
-    opts, kw = _options(name, args)
-    if kw:
-        from fleetwatch.planner import milp as milp_mod
-
-        orig = milp_mod.TIME_FLOW_DEFAULT
-        milp_mod.TIME_FLOW_DEFAULT = bool(kw["time_flow"])
-        try:
-            res = plan(inst, opts)
-        finally:
-            milp_mod.TIME_FLOW_DEFAULT = orig
-    else:
-        res = plan(inst, opts)
+    res = plan(inst, _options(name, args))
     return {
         "planner": name,
         "status": res.status,
@@ -113,18 +104,6 @@ def _run(inst: PlanningInstance, name: str, args: argparse.Namespace) -> dict[st
         "highs": res.extra.get("highs_status"),
         "model_routes": res.extra.get("objective_model_routes"),
     }
-
-
-def _option_value(raw: str) -> bool | int | float | str:
-    """HiGHS option value from text: true/false, int, float, else the string."""
-    if raw.lower() in ("true", "false"):
-        return raw.lower() == "true"
-    for conv in (int, float):
-        try:
-            return conv(raw)
-        except ValueError:
-            pass
-    return raw
 
 
 def _q(values: list[float], q: float) -> float:
@@ -265,13 +244,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=REPO / "bench" / "results" / "planner.md")
     ap.add_argument("--raw", type=Path, default=None, help="also write the raw rows as JSON")
     args = ap.parse_args(argv)
-    from fleetwatch.planner import milp as milp_mod
-
-    for item in args.highs_option:
-        name, sep, raw = item.partition("=")
-        if not sep:
-            raise SystemExit(f"--highs-option {item!r}: write NAME=VALUE")
-        milp_mod.HIGHS_EXTRA_OPTIONS[name.strip()] = _option_value(raw.strip())
+    try:
+        MilpSettings(highs_options=tuple(args.highs_option))
+    except ConfigError as exc:
+        raise SystemExit(str(exc)) from None
 
     started = datetime.now(UTC)
     t0 = time.perf_counter()
