@@ -9,10 +9,12 @@ shortest paths' reward (it compares and keeps the better).
 
 Algorithm (details and measurements in ``docs/fast-planner.md``):
 
-1. **Per-drone preparation.** Ellipse pruning: keep node ``v`` only if
-   ``d(O', v) + d(v, D) ≤ B·speed``; keep arc ``i → j`` only if
-   ``d(O', i) + ω_ij + d(j, D) ≤ B·speed``, it does not enter ``O'`` and does not leave
-   ``D``. The kept arcs become padded tables (local node × out-arc).
+1. **Per-drone preparation.** The ellipse of
+   :func:`fleetwatch.planner._ellipse.ellipse` (arc ``i → j`` kept only if
+   ``d(O', i) + τ_ij + d(j, D) ≤ B``, not entering ``O'``, not leaving ``D``), plus
+   the shortest path. The kept arcs become padded tables (local node × out-arc).
+   Drones with a given route (``fixed``) are not searched; their scans count as other
+   drones' scans (earliest scan) in every step below.
 2. **Single-drone subproblem** (time-dependent orienteering over simple paths). Every
    segment's value to drone ``k`` is its *marginal* value given the scans the other
    drones plan (earliest scan counts): ``R(min(t, t_o)) − R(t_o)`` (``R(t_o) := 0``
