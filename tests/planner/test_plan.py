@@ -51,7 +51,7 @@ def test_equal_length_alternatives_are_a_choice() -> None:
     assert list(res.routes[0]) != list(first)
 
 
-def test_fixed_drone_reward_is_added_to_the_bound() -> None:
+def test_bound_covers_the_cluster_with_a_fixed_drone() -> None:
     """With one drone fixed (at its destination) and one planned, the MILP's bound covers
     the full objective, so the reported gap is never negative and the bound ≥ optimum."""
     drones = [

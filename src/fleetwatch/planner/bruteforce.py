@@ -13,6 +13,7 @@ import itertools
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch.planner._ellipse import ELLIPSE_TOL_S
 from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.validate import evaluate_routes
 
@@ -29,7 +30,8 @@ def simple_paths_within_budget(
     d = instance.drones[k]
     speed = instance.speed_mps
     to_dest = net.shortest_paths.row_m(d.destination) / speed
-    budget = d.budget_s + 1e-9
+    # The planners' own slack on a budget, so the oracle enumerates the same route set.
+    budget = d.budget_s + ELLIPSE_TOL_S
     out: list[IntArray] = []
     path = [d.origin]
     on_path = {d.origin}
