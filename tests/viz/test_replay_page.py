@@ -21,6 +21,7 @@ import numpy as np
 import pytest
 
 from fleetwatch.runfolder import RunFolder
+from fleetwatch.runfolder.schema import STRATEGY_ORDER
 from fleetwatch.viz.replay import replay_data, replay_html, write_replay
 from fleetwatch.viz.states import state_at
 
@@ -138,15 +139,11 @@ def real_page(browser: Any, real_run: RunFolder, tmp_path_factory: pytest.TempPa
 
 
 def test_loads_offline_without_console_errors(real_page: Page) -> None:
-    """The page loads with no console error or warning and fetches nothing but itself."""
+    """The page loads with no console error or warning, fetches nothing but itself and lists
+    the strategies in the run folder's one display order (the paper's Table I)."""
     assert real_page.errors == []
     assert all(u.startswith("file://") for u in real_page.requests) and len(real_page.requests) == 1
-    assert real_page.js("fleetwatchReplay.strategies()") == [
-        "shortest",
-        "distributed",
-        "decentralized",
-        "centralized",
-    ]
+    assert real_page.js("fleetwatchReplay.strategies()") == list(STRATEGY_ORDER)
 
 
 def test_positions_match_python_for_every_strategy(real_page: Page, real_run: RunFolder) -> None:
@@ -236,7 +233,10 @@ def test_strategy_switch_and_hover(real_page: Page, real_run: RunFolder) -> None
     text = tip.inner_text()
     st = state_at(sr, t, real_run.network.xy)
     assert f"drone {d}" in text and f"state: {st.state[0]}" in text
-    assert f"battery: {st.battery_pct[0]:.1f} %" in text and "parcel:" in text
+    shown = re.search(r"battery: ([0-9.]+) %", text)
+    # The page packs battery in tenths of a percent, so its figure may round the other way.
+    assert shown is not None and abs(float(shown.group(1)) - st.battery_pct[0]) <= 0.1 + 1e-9
+    assert "parcel:" in text
     page.mouse.move(box["x"] + 2, box["y"] + 2)
 
 

@@ -23,7 +23,7 @@ from typing import Any
 from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES, Parameters
-from fleetwatch.planner.result import PlannerOptions
+from fleetwatch.planner import PlannerOptions
 from fleetwatch.runfolder.recompute import RECOMPUTED_KEYS, recompute_metrics
 from fleetwatch.runfolder.table import format_markdown, format_text
 from fleetwatch.runfolder.write import write_run, write_strategy
