@@ -26,7 +26,8 @@ array. All operations are vectorised.
 
 β sources (:func:`beta_from_spec`): ``uniform``, ``street_class`` (table
 :data:`STREET_CLASS_FACTOR`), ``csv:PATH`` (``segment,beta`` or ``u,v,beta`` rows) and
-``random`` (a seeded, spatially smooth log-normal field).
+``random`` (a seeded, spatially smooth log-normal field); ``traffic:PATH`` (from a SUMO
+study, :mod:`fleetwatch.traffic.beta`).
 """
 
 from __future__ import annotations
@@ -284,7 +285,8 @@ def beta_from_spec(
     network
         The road network.
     spec
-        ``uniform``, ``street_class``, ``random`` or ``csv:PATH``.
+        ``uniform``, ``street_class``, ``random``, ``csv:PATH`` or ``traffic:PATH``
+        (a SUMO study built by ``fleetwatch traffic build``, see ``docs/traffic.md``).
     base
         Base β (units per metre per second).
     seed
@@ -303,4 +305,10 @@ def beta_from_spec(
         return beta_random_field(network, np.random.default_rng(seed), base)
     if spec.startswith("csv:"):
         return beta_from_csv(network, spec[4:])
-    raise ConfigError(f"unknown β source {spec!r}; use uniform, street_class, random or csv:PATH")
+    if spec.startswith("traffic:"):
+        from fleetwatch.traffic.beta import beta_from_traffic
+
+        return beta_from_traffic(network, spec[8:], base)
+    raise ConfigError(
+        f"unknown β source {spec!r}; use uniform, street_class, random, csv:PATH or traffic:PATH"
+    )
