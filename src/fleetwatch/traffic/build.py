@@ -1,6 +1,6 @@
 """Build a traffic study: SUMO network, demand, simulation, ``traffic.parquet``.
 
-The study folder holds ``network.{nod,edg,net}.xml``, ``trips.xml``,
+The study folder holds ``network.{nod,edg,net}.xml``, ``routes.rou.xml``,
 ``recording.add.xml``, SUMO's ``edgedata.xml`` and ``sumo.log``, the recorded
 ``traffic.parquet`` and ``traffic.json`` (parameters, network, counts and wall times).
 """
@@ -12,14 +12,18 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from fleetwatch.network import RoadNetwork
 from fleetwatch.traffic._sumo import sumo_version
 from fleetwatch.traffic.bridge import sumo_network, sumo_network_from_osm
 from fleetwatch.traffic.data import META_FILE, TrafficData, load_traffic
 from fleetwatch.traffic.demand import make_trips, write_trips
 from fleetwatch.traffic.record import edgedata_to_table, write_traffic
+from fleetwatch.traffic.routes import fastest_routes
 from fleetwatch.traffic.settings import TrafficParams
 from fleetwatch.traffic.simulate import run_sumo
+from fleetwatch.traffic.streets import DEFAULT_PROFILE
 
 __all__ = ["build_traffic"]
 
@@ -69,7 +73,10 @@ def build_traffic(
     wall["netconvert_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     trips = make_trips(network, p)
-    trips_file = write_trips(trips, d / "trips.xml", offset_s=p.warmup_s)
+    speed = np.asarray(net.arc_free_speed_mps[0::2], dtype=np.float64)
+    speed = np.where(np.isfinite(speed) & (speed > 0), speed, DEFAULT_PROFILE.speed_mps)
+    routes = fastest_routes(network, speed, trips.origin, trips.destination)
+    trips_file = write_trips(trips, routes, d / "routes.rou.xml", offset_s=p.warmup_s)
     wall["demand_s"] = time.perf_counter() - t0
     edgedata, wall["sumo_s"], summary = run_sumo(net.net_file, trips_file, d, p, progress=progress)
     t0 = time.perf_counter()

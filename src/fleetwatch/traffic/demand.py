@@ -10,12 +10,14 @@ and the extra peak trips run from a *home* field ``h`` to a *work* field ``k`` (
 independent fields): a trip at time ``t`` is a commute with probability
 ``(λ(t) − λ₀) / λ(t)``. So the peak loads other streets than the background, and the
 traffic state changes in both time and space. Counts per second are Poisson, ends
-at least ``min_trip_m`` apart (straight line). Every draw comes from one generator
-seeded with the study seed.
+at least ``min_trip_m`` apart (straight line), routed on the fastest path at the speed
+limits (:mod:`fleetwatch.traffic.routes`). Every draw comes from one generator seeded
+with the study seed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +26,7 @@ import numpy.typing as npt
 
 from fleetwatch.network import RoadNetwork
 from fleetwatch.sim.demand import activity_field
+from fleetwatch.traffic._sumo import TrafficError
 from fleetwatch.traffic.bridge import arc_edge_id
 from fleetwatch.traffic.settings import TrafficParams
 
@@ -41,16 +44,15 @@ class Trips:
     ----------
     depart_s
         Departure time (s).
-    from_arc, to_arc
-        First and last arc: an arc leaving the origin node and one entering the
-        destination node.
+    origin, destination
+        Trip end nodes (distinct).
     commute
         Whether the trip belongs to the peak (home → work).
     """
 
     depart_s: FloatArray
-    from_arc: IntArray
-    to_arc: IntArray
+    origin: IntArray
+    destination: IntArray
     commute: npt.NDArray[np.bool_]
 
     @property
@@ -86,17 +88,6 @@ def _draw_ends(
     return o.astype(np.int64), d.astype(np.int64)
 
 
-def _pick_arcs(
-    network: RoadNetwork, rng: np.random.Generator, nodes: IntArray, *, outgoing: bool
-) -> IntArray:
-    out = network.out_arcs
-    ptr = network.out_indptr
-    deg = ptr[nodes + 1] - ptr[nodes]
-    pick = out[ptr[nodes] + np.floor(rng.random(nodes.shape[0]) * deg).astype(np.int64)]
-    # arc ^ 1 is the reverse arc: an arc entering the node.
-    return pick if outgoing else pick ^ 1
-
-
 def make_trips(network: RoadNetwork, params: TrafficParams) -> Trips:
     """Draw the car trips of a study (warm-up and horizon), seeded by ``params.seed``.
 
@@ -129,31 +120,26 @@ def make_trips(network: RoadNetwork, params: TrafficParams) -> Trips:
     for mask, pf, pt in ((~commute, activity, activity), (commute, home, work)):
         o[mask], d[mask] = _draw_ends(network, rng, pf, pt, int(mask.sum()), params.min_trip_m)
     order = np.argsort(depart, kind="stable")
-    o, d = o[order], d[order]
-    return Trips(
-        depart_s=depart[order],
-        from_arc=_pick_arcs(network, rng, o, outgoing=True),
-        to_arc=_pick_arcs(network, rng, d, outgoing=False),
-        commute=commute[order],
-    )
+    return Trips(depart_s=depart[order], origin=o[order], destination=d[order], commute=commute[order])
 
 
-def write_trips(trips: Trips, path: str | Path, *, offset_s: float) -> Path:
-    """Write ``trips`` as a SUMO trips file; SUMO time = drone time + ``offset_s``.
+def write_trips(trips: Trips, routes: Sequence[IntArray], path: str | Path, *, offset_s: float) -> Path:
+    """Write ``trips`` with their ``routes`` (arc sequences) as a SUMO route file.
 
-    SUMO routes each trip itself when the car departs (fastest path on the empty
-    network), so no separate routing step is needed.
+    SUMO time = drone time + ``offset_s``. Each car is a ``vehicle`` with its route.
     """
+    if len(routes) != trips.n:
+        raise TrafficError(f"{trips.n} trips but {len(routes)} routes")
     p = Path(path)
     lines = ['<?xml version="1.0" encoding="UTF-8"?>', "<routes>"]
     # Drivers keep to 80–100 % of the limit: the recorded speeds never exceed the limit,
     # which the physical checks on the truth rely on.
     lines.append('    <vType id="car" vClass="passenger" speedFactor="normc(0.95,0.05,0.8,1.0)"/>')
     for k in range(trips.n):
+        edges = " ".join(arc_edge_id(int(a)) for a in routes[k])
         lines.append(
-            f'    <trip id="t{k}" type="car" depart="{trips.depart_s[k] + offset_s:.2f}" '
-            f'from="{arc_edge_id(int(trips.from_arc[k]))}" to="{arc_edge_id(int(trips.to_arc[k]))}" '
-            'departLane="best" departSpeed="max"/>'
+            f'    <vehicle id="c{k}" type="car" depart="{trips.depart_s[k] + offset_s:.2f}" '
+            f'departLane="best" departSpeed="max"><route edges="{edges}"/></vehicle>'
         )
     lines.append("</routes>")
     p.write_text("\n".join(lines) + "\n", encoding="utf-8")

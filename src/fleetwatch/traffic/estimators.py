@@ -6,14 +6,20 @@ recording interval at a time; ``docs/traffic.md`` gives the model and its defaul
 - :class:`RelaxationEstimator` — the last observation, relaxing exponentially toward
   the historical mean with age: ``x̂(t) = m + (y − m) · exp(−(t − t_obs) / τ)``; the
   historical mean where nothing was seen yet.
-- :class:`KalmanEstimator` — per arc an AR(1) deviation from the historical mean,
-  ``x_{k+1} = φ x_k + w`` with ``φ = exp(−Δ/τ)`` and stationary variance ``σ²``, so
-  ``Var w = σ² (1 − φ²)``; a scan is ``y = x + v``, ``Var v = r``. Spatial smoothing: an
-  observed arc ``a`` also gives each unobserved neighbour ``n`` (arcs upstream and
-  downstream of it) the pseudo-observation ``ρ (σ_n / σ_a) y_a`` with variance
-  ``σ_n² (1 − ρ²) + ρ² (σ_n / σ_a)² r`` — the Gaussian conditional of ``n`` given ``a``
-  for a correlation ``ρ`` between neighbours (treated as independent of ``n``'s own
-  information: an approximation that slightly overweights repeated neighbours).
+- :class:`KalmanEstimator` — per arc a slow AR(1) deviation from the historical mean
+  plus a fast, interval-to-interval fluctuation: the true value of interval ``k`` is
+  ``m + x_k + e_k`` with ``x_{k+1} = φ x_k + w``, ``φ = exp(−Δ/τ)``, stationary
+  ``Var x = σ²`` (so ``Var w = σ² (1 − φ²)``) and white ``Var e = σ_e²`` (signal cycles,
+  platoons: what a one-minute mean of a street does not carry to the next minute).
+  A scan is ``y = m + x_k + e_k + v`` with noise ``Var v = r``. The map shows, for an
+  arc scanned in the current interval, the posterior of ``x_k + e_k`` (the scan itself
+  when ``r = 0``), else the filtered slow state ``x̂``. Spatial smoothing: a scan of
+  arc ``a`` is also a pseudo-observation of the slow state of each neighbour ``n`` (arcs
+  upstream and downstream) not scanned in the interval. For slow states correlated by
+  ``ρ`` the regression ``y_a = (ρ σ_a / σ_n) x_n + ε`` gives the observation
+  ``ỹ = y_a σ_n / (ρ σ_a)`` of ``x_n`` with variance ``(Var y_a − ρ² σ_a²) σ_n² / (ρ σ_a)²``,
+  exact against ``n``'s prior and treated as independent of what ``n`` already knows
+  (an approximation that slightly overweights repeated neighbours).
 
 :func:`calibrate_prior` estimates ``m``, ``σ²``, ``τ`` and ``ρ`` from a recorded history.
 """
@@ -50,16 +56,21 @@ class VariablePrior:
 
     Attributes
     ----------
-    mean, var
-        Historical mean and variance per arc.
+    mean
+        Historical mean per arc.
+    var
+        Variance of the slow deviation ``x`` per arc.
+    fast_var
+        Variance of the fast fluctuation ``e`` per arc.
     tau_s
-        Decorrelation time of deviations from the mean (s).
+        Decorrelation time of the slow deviation (s).
     rho
-        Correlation of deviations between neighbouring arcs.
+        Correlation of slow deviations between neighbouring arcs.
     """
 
     mean: FloatArray
     var: FloatArray
+    fast_var: FloatArray
     tau_s: float
     rho: float
 
@@ -85,42 +96,70 @@ def arc_neighbours(network: RoadNetwork) -> tuple[IntArray, IntArray]:
 
 
 def calibrate_prior(
-    values: npt.ArrayLike, interval_s: float, neighbours: tuple[IntArray, IntArray]
+    values: npt.ArrayLike,
+    interval_s: float,
+    neighbours: tuple[IntArray, IntArray],
+    *,
+    weight: npt.ArrayLike | None = None,
+    max_lag: int = 10,
 ) -> VariablePrior:
-    """Historical mean, variance, decorrelation time and neighbour correlation.
+    """Historical mean, slow and fast variances, decorrelation time, neighbour correlation.
 
     Parameters
     ----------
     values
-        ``(n_intervals, n_arcs)`` history of the variable.
+        ``(n_intervals, n_arcs)`` history of the variable (at least three intervals).
     interval_s
         Interval length (s).
     neighbours
         Arc pairs from :func:`arc_neighbours`.
+    weight
+        Weight of each arc in the pooled statistics (e.g. its mean VKT); default equal.
+    max_lag
+        Longest lag (intervals) of the autocorrelation fit.
 
     Returns
     -------
     VariablePrior
-        ``τ = −Δ / ln φ`` from the pooled lag-1 autocorrelation ``φ`` of the deviations
-        (clipped to [0.01, 0.999]); ``ρ`` the pooled correlation of standardised
-        deviations over neighbour pairs (clipped to [0, 0.95]).
+        The deviations are standardised per arc and their autocorrelation ``c(ℓ)`` is
+        pooled over arcs (weighted). ``c(ℓ) = f φ^ℓ`` for ``ℓ ≥ 1`` is fitted by least
+        squares over ``ℓ = 1 … max_lag`` (``φ`` on a grid in [0.5, 0.999]): ``τ = −Δ/ln φ``,
+        per arc ``σ² = f v_a`` and ``σ_e² = (1 − f) v_a`` with ``v_a`` its variance.
+        ``ρ`` is the pooled lag-1 cross-correlation of neighbours over ``f φ`` (clipped
+        to [0, 0.95]): the fast part does not cross intervals, so lag 1 sees only the
+        slow states.
     """
     x = np.asarray(values, dtype=np.float64)
-    if x.ndim != 2 or x.shape[0] < 2:
-        raise TrafficError("calibrating a prior needs a history of at least two intervals")
+    if x.ndim != 2 or x.shape[0] < 3:
+        raise TrafficError("calibrating a prior needs a history of at least three intervals")
+    n_int = x.shape[0]
     mean = x.mean(axis=0)
     dev = x - mean
     var = dev.var(axis=0)
-    den = float(np.sum(dev[:-1] ** 2))
-    phi = float(np.sum(dev[:-1] * dev[1:]) / den) if den > 0 else 0.01
-    phi = min(max(phi, 0.01), 0.999)
-    tau = -interval_s / np.log(phi)
     sd = np.sqrt(var)
     z = np.divide(dev, sd, out=np.zeros_like(dev), where=sd > 0)
+    w = np.ones(x.shape[1]) if weight is None else np.asarray(weight, dtype=np.float64)
+    w = np.where(sd > 0, w, 0.0)
+    if not w.sum() > 0:
+        zeros = np.zeros_like(mean)
+        return VariablePrior(mean=mean, var=zeros, fast_var=zeros, tau_s=interval_s, rho=0.0)
+    w = w / w.sum()
+    lags = np.arange(1, min(max_lag, n_int - 1) + 1)
+    acf = np.array([float(np.sum(w * np.mean(z[:-lag] * z[lag:], axis=0))) for lag in lags])
+    grid = np.linspace(0.5, 0.999, 500)
+    powers = grid[:, None] ** lags[None, :]
+    f_fit = np.clip((powers @ acf) / np.sum(powers**2, axis=1), 0.0, 1.0)
+    sse = np.sum((acf[None, :] - f_fit[:, None] * powers) ** 2, axis=1)
+    best = int(np.argmin(sse))
+    phi, slow = float(grid[best]), float(f_fit[best])
+    tau = -interval_s / np.log(phi)
     a, n = neighbours
-    ok = (sd[a] > 0) & (sd[n] > 0)
-    rho = float(np.mean(z[:, a[ok]] * z[:, n[ok]])) if ok.any() else 0.0
-    return VariablePrior(mean=mean, var=var, tau_s=float(tau), rho=min(max(rho, 0.0), 0.95))
+    rho = 0.0
+    pair_w = w[a] * w[n]
+    if pair_w.sum() > 0 and slow > 0:
+        cross = float(np.sum(pair_w * np.mean(z[:-1, a] * z[1:, n], axis=0)) / pair_w.sum())
+        rho = min(max(cross / (phi * slow), 0.0), 0.95)
+    return VariablePrior(mean=mean, var=slow * var, fast_var=(1.0 - slow) * var, tau_s=float(tau), rho=rho)
 
 
 class RelaxationEstimator:
@@ -161,12 +200,13 @@ class RelaxationEstimator:
 
 
 class KalmanEstimator:
-    """Per-arc AR(1) Kalman filter around the historical mean, with neighbour smoothing.
+    """Per-arc Kalman filter of a slow AR(1) deviation plus fast fluctuation, with
+    neighbour smoothing (module docstring).
 
     Parameters
     ----------
     prior
-        Historical mean, variance, τ and neighbour correlation ρ.
+        Historical mean, slow and fast variances, τ and neighbour correlation ρ.
     interval_s
         Time step Δ (s).
     neighbours
@@ -185,17 +225,26 @@ class KalmanEstimator:
     ) -> None:
         self.prior = prior
         self.phi = float(np.exp(-interval_s / prior.tau_s))
-        self.var = np.maximum(prior.var, 1e-12)
+        total = prior.var + prior.fast_var
+        floor = _R_FLOOR * np.maximum(total, 1e-12)
+        self.var = np.maximum(prior.var, floor)
+        self.fast_var = np.asarray(prior.fast_var, dtype=np.float64)
+        self.noise_var = float(noise_var)
         self.q = self.var * (1.0 - self.phi**2)
-        self.r = np.maximum(float(noise_var), _R_FLOOR * self.var)
+        # The slow state sees the fast part as noise; a floor keeps noise-free,
+        # fast-free scans finite in the information form.
+        self.r = np.maximum(self.fast_var + self.noise_var, floor)
         self.neighbours = neighbours
-        self.x = np.zeros(prior.mean.shape[0])
+        n = prior.mean.shape[0]
+        self.x = np.zeros(n)
         self.p = self.var.copy()
+        self.now = np.full(n, np.nan)  # posterior of x + e for arcs scanned this interval
 
     def predict(self) -> None:
         """Advance the state by one interval."""
         self.x *= self.phi
         self.p = self.phi**2 * self.p + self.q
+        self.now[:] = np.nan
 
     def _update(self, arcs: IntArray, y: FloatArray, r: FloatArray) -> None:
         n = self.x.shape[0]
@@ -211,24 +260,34 @@ class KalmanEstimator:
         a = np.asarray(arcs, dtype=np.int64)
         if a.size == 0:
             return
+        n = self.x.shape[0]
         y = np.asarray(values, dtype=np.float64) - self.prior.mean[a]
+        cnt = np.bincount(a, minlength=n)
+        obs = cnt > 0
+        ybar = np.bincount(a, y, minlength=n) / np.maximum(cnt, 1)
+        # Current value x + e of the scanned arcs: prior mean x̂⁻, variance P⁻ + σ_e²,
+        # the mean of the scans has noise r / count.
+        prior_var = self.p[obs] + self.fast_var[obs]
+        noise = self.noise_var / cnt[obs]
+        gain = np.divide(
+            prior_var, prior_var + noise, out=np.ones_like(prior_var), where=prior_var + noise > 0
+        )
+        now = np.where(np.isnan(self.now[obs]), self.x[obs], self.now[obs])
+        self.now[obs] = now + gain * (ybar[obs] - now)
         self._update(a, y, self.r[a])
         if self.neighbours is None or self.prior.rho <= 0:
             return
         src, dst = self.neighbours
-        observed = np.zeros(self.x.shape[0], dtype=bool)
-        observed[a] = True
-        # One deviation per observed arc (the mean of its scans this interval).
-        cnt = np.bincount(a, minlength=self.x.shape[0])
-        ybar = np.bincount(a, y, minlength=self.x.shape[0]) / np.maximum(cnt, 1)
-        use = observed[src] & ~observed[dst]
+        use = obs[src] & ~obs[dst]
         s, d = src[use], dst[use]
         rho = self.prior.rho
-        ratio = np.sqrt(self.var[d] / self.var[s])
-        y_nb = rho * ratio * ybar[s]
-        r_nb = self.var[d] * (1.0 - rho**2) + rho**2 * ratio**2 * self.r[s]
+        sa, sn = np.sqrt(self.var[s]), np.sqrt(self.var[d])
+        var_y = self.var[s] + self.r[s] / cnt[s]
+        y_nb = ybar[s] * sn / (rho * sa)
+        r_nb = (var_y - rho**2 * self.var[s]) * self.var[d] / (rho * sa) ** 2
         self._update(d, y_nb, np.maximum(r_nb, _R_FLOOR * self.var[d]))
 
     def estimate(self) -> FloatArray:
-        """The current map (historical mean plus the filtered deviation)."""
-        return np.asarray(self.prior.mean + self.x, dtype=np.float64)
+        """The current map: the scanned value where scanned this interval, else mean + x̂."""
+        cur = np.where(np.isnan(self.now), self.x, self.now)
+        return np.asarray(self.prior.mean + cur, dtype=np.float64)

@@ -289,9 +289,10 @@ def evaluate_run_scans(
             "the history study has another network than the traffic; build both on one network"
         )
     nb = arc_neighbours(net)
+    w_hist = hist.vkt_km.mean(axis=0)
     priors = {
-        "speed": calibrate_prior(hist.speed_mps, hist.interval_s, nb),
-        "density": calibrate_prior(hist.density_veh_km, hist.interval_s, nb),
+        "speed": calibrate_prior(hist.speed_mps, hist.interval_s, nb, weight=w_hist),
+        "density": calibrate_prior(hist.density_veh_km, hist.interval_s, nb, weight=w_hist),
     }
     horizon = min([truth.horizon_s, *(s.horizon_s for s in run.scans.values())])
     n_int = int(horizon // truth.interval_s)
