@@ -20,7 +20,7 @@ from fleetwatch._errors import FleetwatchError, FleetwatchWarning
 __all__ = ["build_parser", "main"]
 
 # Sub-command modules, in the order --help lists them.
-_COMMANDS = ("run", "network", "plan", "plot", "animate", "replay", "sweep", "report")
+_COMMANDS = ("run", "network", "plan", "plot", "animate", "replay", "sweep", "report", "traffic")
 
 
 def build_parser() -> argparse.ArgumentParser:

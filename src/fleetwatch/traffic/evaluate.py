@@ -289,10 +289,16 @@ def evaluate_run_scans(
             "the history study has another network than the traffic; build both on one network"
         )
     nb = arc_neighbours(net)
+    # Pool the statistics with the weight each arc has in the squared error (mean VKT ×
+    # variance), so the fitted dynamics are those of the arcs the errors measure.
     w_hist = hist.vkt_km.mean(axis=0)
     priors = {
-        "speed": calibrate_prior(hist.speed_mps, hist.interval_s, nb, weight=w_hist),
-        "density": calibrate_prior(hist.density_veh_km, hist.interval_s, nb, weight=w_hist),
+        "speed": calibrate_prior(
+            hist.speed_mps, hist.interval_s, nb, weight=w_hist * hist.speed_mps.var(axis=0)
+        ),
+        "density": calibrate_prior(
+            hist.density_veh_km, hist.interval_s, nb, weight=w_hist * hist.density_veh_km.var(axis=0)
+        ),
     }
     horizon = min([truth.horizon_s, *(s.horizon_s for s in run.scans.values())])
     n_int = int(horizon // truth.interval_s)
