@@ -35,6 +35,9 @@ prints the time-mean errors per strategy. SUMO is not needed.
 def register(subparsers: Any) -> None:
     """Add ``traffic`` with its ``build``, ``evaluate`` and ``plot`` actions to the CLI."""
     from fleetwatch.commands.network import add_network_option
+    from fleetwatch.traffic.settings import TrafficParams
+
+    dflt = TrafficParams()
 
     tr = subparsers.add_parser(
         "traffic",
@@ -64,10 +67,15 @@ def register(subparsers: Any) -> None:
     b.add_argument(
         "--trips-per-km-h",
         type=float,
-        default=20.0,
-        help="off-peak trips per hour per km of road (default 20)",
+        default=dflt.trips_per_km_h,
+        help=f"off-peak trips per hour per km of road (default {dflt.trips_per_km_h:g})",
     )
-    b.add_argument("--peak-factor", type=float, default=2.0, help="peak demand / off-peak demand (default 2)")
+    b.add_argument(
+        "--peak-factor",
+        type=float,
+        default=dflt.peak_factor,
+        help=f"peak demand / off-peak demand (default {dflt.peak_factor:g})",
+    )
     b.add_argument("--micro", action="store_true", help="microscopic SUMO instead of mesoscopic (slower)")
     b.add_argument(
         "--junction-type",

@@ -18,7 +18,7 @@ import numpy.typing as npt
 from fleetwatch.traffic._sumo import TrafficError
 from fleetwatch.traffic.record import TRAFFIC_FILE, TRAFFIC_SCHEMA
 
-__all__ = ["META_FILE", "TrafficData", "load_traffic", "traffic_from_arrays"]
+__all__ = ["META_FILE", "TrafficData", "load_traffic", "save_traffic", "traffic_from_arrays"]
 
 FloatArray = npt.NDArray[np.float64]
 META_FILE = "traffic.json"
@@ -159,3 +159,43 @@ def load_traffic(path: str | Path) -> TrafficData:
         length_m=grid("length_m")[0],
         meta=meta,
     )
+
+
+def save_traffic(truth: TrafficData, folder: str | Path) -> Path:
+    """Write ``truth`` as ``traffic.parquet`` (and ``traffic.json``) into ``folder``.
+
+    The counts SUMO records (``entered``, ``left``, ``departed``, ``arrived``) are not
+    part of :class:`TrafficData` and are written as 0; occupancy is written as NaN.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    d = Path(folder)
+    d.mkdir(parents=True, exist_ok=True)
+    n_int, n_arcs, dt = truth.n_intervals, truth.n_arcs, truth.interval_s
+    kk, aa = np.meshgrid(np.arange(n_int), np.arange(n_arcs), indexing="ij")
+    k, a = kk.ravel(), aa.ravel()
+    zeros = np.zeros(k.shape[0], dtype=np.int64)
+    cols = {
+        "interval": k,
+        "t_start_s": k * dt,
+        "t_end_s": (k + 1) * dt,
+        "segment": a // 2,
+        "direction": a % 2,
+        "arc": a,
+        "speed_mps": truth.speed_mps.ravel(),
+        "density_veh_km": truth.density_veh_km.ravel(),
+        "occupancy_pct": np.full(k.shape[0], np.nan),
+        "flow_veh_h": truth.flow_veh_h.ravel(),
+        "vkt_km": truth.vkt_km.ravel(),
+        "entered": zeros,
+        "left": zeros,
+        "departed": zeros,
+        "arrived": zeros,
+        "free_speed_mps": np.broadcast_to(truth.free_speed_mps, (n_int, n_arcs)).ravel(),
+        "length_m": np.broadcast_to(truth.length_m, (n_int, n_arcs)).ravel(),
+    }
+    path = d / TRAFFIC_FILE
+    pq.write_table(pa.Table.from_pydict(cols, schema=TRAFFIC_SCHEMA), path)
+    (d / META_FILE).write_text(json.dumps(truth.meta, indent=2) + "\n", encoding="utf-8")
+    return path

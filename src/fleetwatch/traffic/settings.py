@@ -52,7 +52,7 @@ class TrafficParams:
     horizon_s: float = 3600.0
     warmup_s: float = 900.0
     interval_s: float = 60.0
-    trips_per_km_h: float = 20.0
+    trips_per_km_h: float = 40.0
     peak_factor: float = 2.0
     peak_time_s: float | None = None
     peak_width_s: float | None = None

@@ -107,8 +107,10 @@ def run_sumo(
 
     bar = tqdm(total=round(total), unit="sim s", desc="SUMO", disable=not progress, leave=False)
     t0 = time.perf_counter()
-    with tempfile.TemporaryFile() as err:
-        proc = subprocess.Popen(cmd, cwd=folder, stdout=subprocess.PIPE, stderr=err)
+    with (
+        tempfile.TemporaryFile() as err,
+        subprocess.Popen(cmd, cwd=folder, stdout=subprocess.PIPE, stderr=err) as proc,
+    ):
         assert proc.stdout is not None
         out = bytearray()
         done = 0
