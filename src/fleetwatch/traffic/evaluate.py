@@ -208,7 +208,9 @@ def evaluate_scans(
         lo, hi = int(bounds[k]), int(bounds[k + 1])
         s, ts = seg[lo:hi], t[lo:hi]
         arcs = np.concatenate([2 * s, 2 * s + 1])
-        t_arcs = np.concatenate([ts, ts])
+        # A scan describes its whole interval (it sees the interval's mean state), so ages
+        # are counted in intervals, as in the Kalman filter.
+        t_arcs = np.full(arcs.shape[0], k * dt)
         seen[arcs] = True
         learner.observe_many(s, ts, seg_flow[k, s])
         maps: dict[str, dict[str, FloatArray]] = {e: {} for e in ESTIMATORS}
@@ -219,7 +221,7 @@ def evaluate_scans(
                 kalman[v].predict()
             kalman[v].observe(arcs, obs)
             maps["prior"][v] = priors[v].mean
-            maps["relaxation"][v] = relax[v].estimate((k + 1) * dt)
+            maps["relaxation"][v] = relax[v].estimate(k * dt)
             maps["kalman"][v] = kalman[v].estimate()
         seen_pct = 100.0 * float(weight[seen].sum() / weight.sum())
         for e in ESTIMATORS:
