@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from fleetwatch.network import RoadNetwork
-from fleetwatch.traffic.bridge import arc_edge_id
+from fleetwatch.traffic.bridge import SumoNetwork, arc_edge_id
 from fleetwatch.traffic.streets import DEFAULT_PROFILE, STREET_PROFILES, street_profiles
 
 
@@ -40,7 +40,7 @@ def test_arc_edge_ids_name_segment_and_direction() -> None:
     assert [arc_edge_id(a) for a in range(4)] == ["s0f", "s0b", "s1f", "s1b"]
 
 
-def _round_trip(net: RoadNetwork, folder: Path) -> None:
+def _round_trip(net: RoadNetwork, folder: Path) -> SumoNetwork:
     from fleetwatch.traffic.bridge import sumo_network
 
     sn = sumo_network(net, folder)
@@ -54,6 +54,7 @@ def _round_trip(net: RoadNetwork, folder: Path) -> None:
     assert np.allclose(sn.arc_length_m, net.arc_length_m, atol=0.01)
     text = sn.net_file.read_text(encoding="utf-8")
     assert f'id="s0f" from="n{net.seg_u[0]}" to="n{net.seg_v[0]}"' in text
+    return sn
 
 
 @pytest.mark.usefixtures("need_sumo")
@@ -66,10 +67,27 @@ def test_round_trip_on_a_grid(tmp_path: Path) -> None:
 def test_round_trip_on_the_real_eixample(tmp_path: Path, eixample_edges: Path) -> None:
     """Every segment of the real Eixample graph maps to SUMO edges and back, with lanes by class."""
     from fleetwatch.io import load_network
-    from fleetwatch.traffic.bridge import sumo_network
 
     net = load_network(str(eixample_edges))
-    _round_trip(net, tmp_path)
-    sn = sumo_network(net, tmp_path / "again")
+    sn = _round_trip(net, tmp_path)
     lanes, _ = street_profiles(net)
     assert np.array_equal(sn.edge_lanes[0::2], lanes)
+
+
+@pytest.mark.usefixtures("need_sumo")
+def test_osm_network_maps_by_geometry(tmp_path: Path) -> None:
+    """netconvert --osm-files on the tiny OSM grid: edges chained through simplified nodes map to arcs."""
+    pytest.importorskip("osmnx")
+    from fleetwatch.io import load_network
+    from fleetwatch.traffic.bridge import sumo_network_from_osm
+
+    osm = Path(__file__).resolve().parents[1] / "data" / "tiny.osm"
+    net = load_network(str(osm))
+    sn = sumo_network_from_osm(osm, net, tmp_path)
+    mapped = np.unique(sn.edge_arc[sn.edge_arc >= 0])
+    assert mapped.size >= 0.8 * net.n_arcs
+    # A chained arc is as long as its segment, less what SUMO keeps for the junctions.
+    ratio = sn.arc_length_m[mapped] / net.arc_length_m[mapped]
+    assert np.all((ratio > 0.7) & (ratio <= 1.01))
+    for k in np.flatnonzero(sn.edge_arc >= 0):
+        assert sn.segment_of_edge(sn.edge_ids[k]) == sn.edge_arc[k] // 2

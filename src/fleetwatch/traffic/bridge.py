@@ -20,6 +20,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -84,11 +85,22 @@ class SumoNetwork:
 
     def edge_index(self) -> dict[str, int]:
         """SUMO edge id → row of :attr:`edge_ids`."""
+        return self._edge_index
+
+    @cached_property
+    def _edge_index(self) -> dict[str, int]:
         return {e: k for k, e in enumerate(self.edge_ids)}
+
+    @cached_property
+    def _arc_rows(self) -> dict[int, list[int]]:
+        rows: dict[int, list[int]] = {}
+        for k, a in enumerate(self.edge_arc.tolist()):
+            rows.setdefault(int(a), []).append(k)
+        return rows
 
     def edges_of_arc(self, arc: int) -> list[str]:
         """SUMO edges that make up fleetwatch arc ``arc`` (one for a bridged network)."""
-        return [self.edge_ids[k] for k in np.flatnonzero(self.edge_arc == arc)]
+        return [self.edge_ids[k] for k in self._arc_rows.get(int(arc), [])]
 
     def edges_of_segment(self, segment: int) -> tuple[list[str], list[str]]:
         """SUMO edges of segment ``segment``: (``seg_u → seg_v``, ``seg_v → seg_u``)."""
@@ -96,7 +108,7 @@ class SumoNetwork:
 
     def arc_of_edge(self, edge_id: str) -> int:
         """Fleetwatch arc of SUMO edge ``edge_id`` (``-1`` if it matches none)."""
-        k = self.edge_index().get(edge_id)
+        k = self._edge_index.get(edge_id)
         if k is None:
             raise TrafficError(f"SUMO edge {edge_id!r} is not in {self.net_file}")
         return int(self.edge_arc[k])
@@ -283,13 +295,34 @@ def _match_arcs(
     junctions: Mapping[str, tuple[float, float]],
     tolerance_m: float,
 ) -> IntArray:
-    ends = np.array([[*junctions[e.from_node], *junctions[e.to_node]] for e in edges], dtype=np.float64)
-    iu = network.nearest_nodes(ends[:, :2])
-    iv = network.nearest_nodes(ends[:, 2:])
-    du = np.hypot(*(network.xy[iu] - ends[:, :2]).T)
-    dv = np.hypot(*(network.xy[iv] - ends[:, 2:]).T)
-    arcs = network.arcs_between(iu, iv)
-    return np.where((du <= tolerance_m) & (dv <= tolerance_m) & (iu != iv), arcs, -1).astype(np.int64)
+    ids = sorted(junctions)
+    pts = np.array([junctions[j] for j in ids], dtype=np.float64)
+    near = network.nearest_nodes(pts)
+    dist = np.hypot(*(network.xy[near] - pts).T)
+    node_of = {j: int(n) for j, n, d in zip(ids, near, dist, strict=True) if d <= tolerance_m}
+    leaving: dict[str, list[int]] = {}
+    for k, e in enumerate(edges):
+        leaving.setdefault(e.from_node, []).append(k)
+    arcs = np.full(len(edges), -1, dtype=np.int64)
+    for k, e in enumerate(edges):
+        if e.from_node not in node_of:
+            continue
+        # Follow the street through junctions that the fleetwatch network simplified
+        # away (osmnx drops nodes of degree two): each such junction has exactly one
+        # way on that is not the way back.
+        chain, prev, here = [k], e.from_node, e.to_node
+        while here not in node_of and len(chain) <= len(edges):
+            on = [c for c in leaving.get(here, []) if edges[c].to_node != prev]
+            if len(on) != 1:
+                break
+            chain.append(on[0])
+            prev, here = here, edges[on[0]].to_node
+        if here not in node_of or node_of[here] == node_of[e.from_node]:
+            continue
+        arc = network.arcs_between([node_of[e.from_node]], [node_of[here]])[0]
+        if arc >= 0:
+            arcs[chain] = arc
+    return arcs
 
 
 def sumo_network_from_osm(
@@ -301,12 +334,13 @@ def sumo_network_from_osm(
 ) -> SumoNetwork:
     """Build the SUMO network from an ``.osm`` file with ``netconvert --osm-files``.
 
-    The mapping is rebuilt by geometry: each SUMO edge is given the arc of ``network``
-    whose tail and head are the network nodes nearest to the edge's two junctions
-    (within ``tolerance_m``). ``network`` must be the same ``.osm`` file loaded by
-    :func:`fleetwatch.load_network` (projected to the same UTM zone as ``netconvert``
-    uses). Edges that match no arc (ways that fleetwatch dropped or split differently)
-    get arc ``-1`` and are not recorded.
+    The mapping is rebuilt by geometry: each SUMO junction within ``tolerance_m`` of a
+    network node is that node; a SUMO edge leaving such a junction is followed through
+    unmatched junctions (nodes the network simplified away) to the next matched one,
+    and the whole chain is given the arc between the two nodes. ``network`` must be the
+    same ``.osm`` file loaded by :func:`fleetwatch.load_network` (projected to the same
+    UTM zone as ``netconvert`` uses). Edges that match no arc (ways that fleetwatch
+    dropped or split differently) get arc ``-1`` and are not recorded.
 
     Parameters
     ----------

@@ -42,6 +42,7 @@ import pyarrow.parquet as pq
 from fleetwatch.traffic._sumo import TrafficError
 from fleetwatch.traffic.bridge import SumoNetwork
 from fleetwatch.traffic.settings import TrafficParams
+from fleetwatch.traffic.streets import DEFAULT_PROFILE
 
 __all__ = ["TRAFFIC_FILE", "TRAFFIC_SCHEMA", "edgedata_to_table", "write_traffic"]
 
@@ -111,7 +112,9 @@ def _table(
 ) -> pa.Table:
     n_arcs = net.n_arcs
     length = net.arc_length_m
-    free = net.arc_free_speed_mps
+    # An arc without a SUMO edge (an OSM-built network that dropped it) carries no
+    # cars; it gets the default limit so that its state is defined.
+    free = np.where(np.isfinite(net.arc_free_speed_mps), net.arc_free_speed_mps, DEFAULT_PROFILE.speed_mps)
     vhs = acc["sampledSeconds"]
     vkm = acc["vkm"]
     with np.errstate(invalid="ignore", divide="ignore"):
