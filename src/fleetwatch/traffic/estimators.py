@@ -18,8 +18,9 @@ recording interval at a time; ``docs/traffic.md`` gives the model and its defaul
   upstream and downstream) not scanned in the interval. For slow states correlated by
   ``ρ`` the regression ``y_a = (ρ σ_a / σ_n) x_n + ε`` gives the observation
   ``ỹ = y_a σ_n / (ρ σ_a)`` of ``x_n`` with variance ``(Var y_a − ρ² σ_a²) σ_n² / (ρ σ_a)²``,
-  exact against ``n``'s prior and treated as independent of what ``n`` already knows
-  (an approximation that slightly overweights repeated neighbours).
+  exact against ``n``'s prior. The scan's standardised innovation is clipped to ±4
+  first, and the pseudo-observations of several scanned neighbours of one arc are
+  averaged and counted once (they share much of what they say).
 
 :func:`calibrate_prior` estimates ``m``, ``σ²``, ``τ`` and ``ρ`` from a recorded history.
 """
@@ -48,6 +49,11 @@ IntArray = npt.NDArray[np.int64]
 # Relative floor of the observation variance: a noise-free scan still leaves a sliver
 # of uncertainty, which keeps the information-form update finite.
 _R_FLOOR = 1e-6
+# Largest standardised innovation a scan passes on to its neighbours.
+_Z_CLIP = 4.0
+# Smallest slow variance of an arc, as a share of the mean over arcs: an arc that was
+# constant in the history (never a car) is not thereby known exactly today.
+_VAR_FLOOR_SHARE = 0.01
 
 
 @dataclass(frozen=True)
@@ -227,7 +233,9 @@ class KalmanEstimator:
         self.phi = float(np.exp(-interval_s / prior.tau_s))
         total = prior.var + prior.fast_var
         floor = _R_FLOOR * np.maximum(total, 1e-12)
-        self.var = np.maximum(prior.var, floor)
+        live = total > 0
+        typical = float(np.mean(prior.var[live])) if live.any() else 0.0
+        self.var = np.maximum(prior.var, np.maximum(floor, _VAR_FLOOR_SHARE * typical))
         self.fast_var = np.asarray(prior.fast_var, dtype=np.float64)
         self.noise_var = float(noise_var)
         self.q = self.var * (1.0 - self.phi**2)
@@ -280,12 +288,26 @@ class KalmanEstimator:
         src, dst = self.neighbours
         use = obs[src] & ~obs[dst]
         s, d = src[use], dst[use]
+        if s.size == 0:
+            return
         rho = self.prior.rho
-        sa, sn = np.sqrt(self.var[s]), np.sqrt(self.var[d])
         var_y = self.var[s] + self.r[s] / cnt[s]
-        y_nb = ybar[s] * sn / (rho * sa)
+        # The scan's standardised innovation, clipped: a value the history calls
+        # impossible (an arc that was empty in the history) must not throw its
+        # neighbours far off.
+        z = np.clip(ybar[s] / np.sqrt(var_y), -_Z_CLIP, _Z_CLIP)
+        sa, sn = np.sqrt(self.var[s]), np.sqrt(self.var[d])
+        y_nb = z * np.sqrt(var_y) * sn / (rho * sa)
         r_nb = (var_y - rho**2 * self.var[s]) * self.var[d] / (rho * sa) ** 2
-        self._update(d, y_nb, np.maximum(r_nb, _R_FLOOR * self.var[d]))
+        # Several scanned neighbours of one arc share much of what they say (their
+        # own correlation is not modelled): average them and count them as one.
+        n = self.x.shape[0]
+        k = np.bincount(d, minlength=n)
+        many = k > 0
+        y_mean = np.bincount(d, y_nb, minlength=n)[many] / k[many]
+        r_mean = np.bincount(d, r_nb, minlength=n)[many] / k[many]
+        arcs_nb = np.flatnonzero(many)
+        self._update(arcs_nb, y_mean, np.maximum(r_mean, _R_FLOOR * self.var[arcs_nb]))
 
     def estimate(self) -> FloatArray:
         """The current map: the scanned value where scanned this interval, else mean + x̂."""
