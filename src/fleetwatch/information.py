@@ -310,5 +310,6 @@ def beta_from_spec(
 
         return beta_from_traffic(network, spec[8:], base)
     raise ConfigError(
-        f"unknown β source {spec!r}; use uniform, street_class, random, csv:PATH or traffic:PATH"
+        f"unknown β source {spec!r}; use uniform, street_class, random or csv:PATH "
+        "(or traffic:PATH, a SUMO study)"
     )

@@ -48,3 +48,16 @@ def test_information_with_beta_keeps_the_saturation_time() -> None:
     new = information_with_beta(info, [2e-3, 5e-4])
     assert new.beta == pytest.approx([2e-3, 5e-4])
     assert new.r_max == pytest.approx(new.beta * net.seg_length_m * 1200.0)
+
+
+def test_scan_value_reads_the_interval_of_the_scan() -> None:
+    """A scan at 130 s reads interval 2 of a 60 s truth; flow adds the two directions."""
+    from fleetwatch.traffic.data import traffic_from_arrays
+    from fleetwatch.traffic.online_beta import scan_value
+
+    speed = np.full((4, 2), 10.0)
+    dens = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0], [7.0, 8.0]])
+    truth = traffic_from_arrays(speed, dens, interval_s=60.0, length_m=100.0)
+    assert scan_value(truth, 0, 130.0) == pytest.approx((5.0 + 6.0) * 10.0 * 3.6)
+    assert scan_value(truth, 0, 130.0, "density") == pytest.approx(11.0)
+    assert scan_value(truth, 0, 1e6, "speed") == pytest.approx(10.0)

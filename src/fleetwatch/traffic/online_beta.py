@@ -29,7 +29,7 @@ from fleetwatch.information import InformationModel
 from fleetwatch.traffic._sumo import TrafficError
 from fleetwatch.traffic.data import TrafficData
 
-__all__ = ["DEFAULT_KAPPA", "OnlineBeta", "information_with_beta", "segment_values"]
+__all__ = ["DEFAULT_KAPPA", "OnlineBeta", "information_with_beta", "scan_value", "segment_values"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -56,6 +56,16 @@ def segment_values(truth: TrafficData, variable: str = "flow") -> FloatArray:
         mean = np.divide(w0 * v0 + w1 * v1, tot, out=(v0 + v1) / 2.0, where=tot > 0)
         return np.asarray(mean, dtype=np.float64)
     raise TrafficError(f"unknown observed variable {variable!r}; use one of {', '.join(_VARIABLES)}")
+
+
+def scan_value(truth: TrafficData, segment: int, t_s: float, variable: str = "flow") -> float:
+    """What a drone scanning ``segment`` at time ``t_s`` observes of ``variable``.
+
+    The value of the recording interval holding ``t_s`` (the last one after the
+    horizon). A simulator feeds these to :meth:`OnlineBeta.observe` at every scan.
+    """
+    k = min(max(int(t_s // truth.interval_s), 0), truth.n_intervals - 1)
+    return float(segment_values(truth, variable)[k, int(segment)])
 
 
 class OnlineBeta:
