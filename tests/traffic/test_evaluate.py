@@ -132,3 +132,17 @@ def test_network_mismatch_is_an_error(tiny_run: Path) -> None:
     _, truth = _hand_truth()
     with pytest.raises(TrafficError, match="--network"):
         evaluate_run_scans(truth, read_scans(tiny_run), write=False)
+
+
+def test_run_traffic_study_defaults_cover_the_run(tiny_run: Path, need_sumo: None) -> None:
+    """Without parameters the study takes the run's seed and a horizon covering every strategy."""
+    from fleetwatch.traffic.study import run_traffic_study
+
+    from .conftest import tiny_grid
+
+    summary = run_traffic_study(tiny_run, tiny_grid(), reuse=False)
+    meta = json.loads((tiny_run / "traffic" / "traffic.json").read_text(encoding="utf-8"))
+    horizon = max(json.loads((tiny_run / n / "metrics.json").read_text())["horizon_s"] for n in summary)
+    assert meta["params"]["seed"] == 1
+    assert horizon <= meta["params"]["horizon_s"] < horizon + 60.0
+    assert set(summary) == {"shortest", "distributed", "decentralized", "centralized"}

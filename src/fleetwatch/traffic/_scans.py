@@ -40,12 +40,18 @@ class Scans:
 
 @dataclass(frozen=True, eq=False)
 class RunScans:
-    """A run folder's scans per strategy, with the run's network and β."""
+    """A run folder's scans per strategy, with the run's network, β and seed."""
 
     path: Path
     network: RoadNetwork
     beta: npt.NDArray[np.float64]
     scans: dict[str, Scans]
+    seed: int = 0
+
+    @property
+    def horizon_s(self) -> float:
+        """The longest strategy horizon."""
+        return max((s.horizon_s for s in self.scans.values()), default=0.0)
 
 
 def read_scans(run_folder: str | Path, *, network: RoadNetwork | None = None) -> RunScans:
@@ -73,4 +79,10 @@ def read_scans(run_folder: str | Path, *, network: RoadNetwork | None = None) ->
             t_s=np.asarray(tr["t_end_s"][order], dtype=np.float64),
             horizon_s=float(sr.horizon_s),
         )
-    return RunScans(path=Path(run_folder), network=run.network, beta=run.information.beta, scans=out)
+    return RunScans(
+        path=Path(run_folder),
+        network=run.network,
+        beta=run.information.beta,
+        scans=out,
+        seed=int(run.params.seed),
+    )

@@ -3,6 +3,8 @@ then evaluate every strategy's scans against it."""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from pathlib import Path
 
 from fleetwatch.network import RoadNetwork
@@ -44,8 +46,8 @@ def run_traffic_study(
     network
         The run's network.
     params
-        Traffic parameters; by default :class:`TrafficParams` with the run's seed left
-        to the caller (``TrafficParams(seed=run_seed)``).
+        Traffic parameters; by default :class:`TrafficParams` with the run's seed and a
+        horizon covering the longest strategy (rounded up to whole intervals).
     traffic_dir
         Where the study lives (default ``RUN_FOLDER/traffic``).
     network_spec
@@ -65,9 +67,13 @@ def run_traffic_study(
     """
     run = Path(run_folder)
     tdir = Path(traffic_dir) if traffic_dir is not None else run / TRAFFIC_DIR
+    scans = read_scans(run, network=network)
+    if params is None:
+        dflt = TrafficParams()
+        steps = max(1, math.ceil(scans.horizon_s / dflt.interval_s))
+        params = dataclasses.replace(dflt, seed=scans.seed, horizon_s=steps * dflt.interval_s)
     if reuse and (tdir / TRAFFIC_FILE).is_file():
         truth = load_traffic(tdir)
     else:
         truth = build_traffic(network, tdir, params, network_spec=network_spec, progress=progress)
-    scans = read_scans(run, network=network)
     return summary_columns(evaluate_run_scans(truth, scans, options=options))
