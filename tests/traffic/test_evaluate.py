@@ -146,3 +146,12 @@ def test_run_traffic_study_defaults_cover_the_run(tiny_run: Path, need_sumo: Non
     assert meta["params"]["seed"] == 1
     assert horizon <= meta["params"]["horizon_s"] < horizon + 60.0
     assert set(summary) == {"shortest", "distributed", "decentralized", "centralized"}
+
+
+def test_bad_options_are_one_line_errors() -> None:
+    """Negative noise, a non-positive time constant or ρ outside [0, 1) are rejected."""
+    from fleetwatch.traffic._sumo import TrafficError
+
+    for bad in ({"noise_speed_mps": -1.0}, {"relax_tau_s": 0.0}, {"smoothing_rho": 1.0}):
+        with pytest.raises(TrafficError):
+            EvaluationOptions(**bad)  # type: ignore[arg-type]

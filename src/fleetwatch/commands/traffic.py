@@ -110,6 +110,9 @@ def register(subparsers: Any) -> None:
     e.add_argument("--seed", type=int, default=0, help="seed of the noise (default 0)")
     e.add_argument("--relax-tau-s", type=float, help="relaxation time constant (default: calibrated)")
     e.add_argument("--no-smoothing", action="store_true", help="Kalman filter without neighbour smoothing")
+    e.add_argument(
+        "--smoothing-rho", type=float, help="neighbour correlation of the smoothing (default: calibrated)"
+    )
     e.add_argument("--json", action="store_true", help="print the summary as JSON")
     e.set_defaults(func=_evaluate)
 
@@ -218,6 +221,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         seed=args.seed,
         relax_tau_s=args.relax_tau_s,
         smoothing=not args.no_smoothing,
+        smoothing_rho=args.smoothing_rho,
     )
     truth = load_traffic(args.traffic)
     history = load_traffic(args.history) if args.history else None

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -96,6 +96,8 @@ class EvaluationOptions:
         decorrelation time of each variable.
     smoothing
         Spatial smoothing of the Kalman filter over neighbouring arcs.
+    smoothing_rho
+        Neighbour correlation ρ of the smoothing; ``None``: the calibrated one.
     kappa
         Prior strength of the online β learner (pairs).
     """
@@ -105,6 +107,7 @@ class EvaluationOptions:
     seed: int = 0
     relax_tau_s: float | None = None
     smoothing: bool = True
+    smoothing_rho: float | None = None
     kappa: float = 3.0
 
     def __post_init__(self) -> None:
@@ -112,6 +115,8 @@ class EvaluationOptions:
             raise TrafficError("observation noise must be non-negative")
         if self.relax_tau_s is not None and not self.relax_tau_s > 0:
             raise TrafficError("relax_tau_s must be positive")
+        if self.smoothing_rho is not None and not 0 <= self.smoothing_rho < 1:
+            raise TrafficError("smoothing_rho must be in [0, 1)")
 
 
 @dataclass(frozen=True)
@@ -188,7 +193,10 @@ def evaluate_scans(
     relax = {v: RelaxationEstimator(priors[v].mean, options.relax_tau_s or priors[v].tau_s) for v in values}
     kalman = {
         v: KalmanEstimator(
-            priors[v], dt, neighbours=nb if options.smoothing else None, noise_var=noise[v] ** 2
+            priors[v] if options.smoothing_rho is None else replace(priors[v], rho=options.smoothing_rho),
+            dt,
+            neighbours=nb if options.smoothing else None,
+            noise_var=noise[v] ** 2,
         )
         for v in values
     }
