@@ -1,10 +1,12 @@
 """Fixtures of the traffic tests: a tiny SUMO study and a tiny fleet run on one grid.
 
-Everything that runs SUMO skips cleanly when the ``traffic`` extra is missing.
+Everything that runs SUMO skips cleanly when the ``traffic`` extra is missing (and
+fails under ``CI=true``, where the ``dev`` extra installs it).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,17 @@ import pytest
 from fleetwatch.network import RoadNetwork
 
 BARCELONA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "barcelona"
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+def require_sumo() -> None:
+    """Skip without Eclipse SUMO; under CI=true fail instead (CI installs the extra)."""
+    try:
+        import sumo  # noqa: F401
+    except ModuleNotFoundError:
+        if IN_CI:
+            pytest.fail("CI=true but the traffic extra (eclipse-sumo) is not installed")
+        pytest.skip("Eclipse SUMO is not installed (pip install 'fleetwatch[traffic]')")
 
 
 def tiny_grid() -> RoadNetwork:
@@ -22,7 +35,7 @@ def tiny_grid() -> RoadNetwork:
 @pytest.fixture
 def need_sumo() -> None:
     """Skip the test when Eclipse SUMO (the ``traffic`` extra) is not installed."""
-    pytest.importorskip("sumo")
+    require_sumo()
 
 
 @pytest.fixture(scope="session")
@@ -36,7 +49,7 @@ def tiny_params():  # type: ignore[no-untyped-def]
 @pytest.fixture(scope="session")
 def tiny_study(tmp_path_factory: pytest.TempPathFactory, tiny_params) -> Path:  # type: ignore[no-untyped-def]
     """Folder of a SUMO study on :func:`tiny_grid` (skipped without SUMO)."""
-    pytest.importorskip("sumo")
+    require_sumo()
     from fleetwatch.traffic import build_traffic
 
     out = tmp_path_factory.mktemp("traffic") / "study"
