@@ -107,3 +107,22 @@ def test_calibration_recovers_an_ar1_with_fast_noise() -> None:
     assert share == pytest.approx(0.5, abs=0.07)
     assert np.allclose(prior.mean, 5.0, atol=0.3)
     assert prior.rho < 0.1  # independent arcs
+
+
+def test_tuned_rho_follows_the_spatial_structure() -> None:
+    """Replaying a history: independent arcs pick ρ = 0, arcs sharing one slow state a high ρ."""
+    from fleetwatch.traffic.tuning import tune_rho
+
+    net = RoadNetwork.grid(1, 6)  # 5 segments, 10 arcs on a path
+    nb = arc_neighbours(net)
+    rng = np.random.default_rng(1)
+    n, phi = 300, 0.95
+    common = np.zeros(n)
+    for k in range(1, n):
+        common[k] = phi * common[k - 1] + rng.normal(0, np.sqrt(1 - phi**2))
+    shared = 10.0 + np.repeat(common[:, None], net.n_arcs, axis=1)
+    independent = 10.0 + rng.normal(0, 1.0, (n, net.n_arcs))
+    for values, expect_high in ((shared, True), (independent, False)):
+        prior = calibrate_prior(values, 60.0, nb)
+        rho = tune_rho(values, prior, 60.0, nb, np.ones(net.n_arcs), scans_per_interval=1, rng=rng)
+        assert (rho >= 0.7) if expect_high else (rho == 0.0)

@@ -43,6 +43,7 @@ from fleetwatch.traffic.estimators import (
     calibrate_prior,
 )
 from fleetwatch.traffic.online_beta import OnlineBeta, segment_values
+from fleetwatch.traffic.tuning import tune_rho
 
 __all__ = [
     "ERROR_FILE",
@@ -97,7 +98,8 @@ class EvaluationOptions:
     smoothing
         Spatial smoothing of the Kalman filter over neighbouring arcs.
     smoothing_rho
-        Neighbour correlation ρ of the smoothing; ``None``: the calibrated one.
+        Neighbour correlation ρ of the smoothing; ``None``: chosen by replaying the
+        history with random scans (:mod:`fleetwatch.traffic.tuning`).
     kappa
         Prior strength of the online β learner (pairs).
     """
@@ -312,6 +314,27 @@ def evaluate_run_scans(
     }
     horizon = min([truth.horizon_s, *(s.horizon_s for s in run.scans.values())])
     n_int = int(horizon // truth.interval_s)
+    if opts.smoothing and opts.smoothing_rho is None:
+        # The replay scans as many segments per interval as the fleet does on average.
+        per_interval = float(
+            np.mean([np.sum(s.t_s < n_int * truth.interval_s) for s in run.scans.values()])
+        ) / max(n_int, 1)
+        rng = np.random.default_rng([opts.seed, 1])
+        priors = {
+            v: replace(
+                p,
+                rho=tune_rho(
+                    hist.speed_mps if v == "speed" else hist.density_veh_km,
+                    p,
+                    hist.interval_s,
+                    nb,
+                    w_hist,
+                    scans_per_interval=round(per_interval),
+                    rng=rng,
+                ),
+            )
+            for v, p in priors.items()
+        }
     out = {
         name: evaluate_scans(
             truth,
