@@ -151,14 +151,19 @@ class; its ``milp`` field is the ``[planner.milp]`` sub-table)."""
 class InformationParams:
     """Traffic-information model (paper II-B)."""
 
-    beta: str = _spec("street_class", doc="β source: uniform, street_class, random or csv:PATH")
+    beta: str = _spec(
+        "street_class", doc="β source: uniform, street_class, random, csv:PATH or traffic:PATH (a SUMO study)"
+    )
     beta_base: float = _spec(1.0e-3, lo=0.0, lo_open=True, doc="base β (units per metre per second)")
     saturation_s: float = _spec(1800.0, lo=0.0, lo_open=True, doc="saturation time τ_sat (s)")
 
     def __post_init__(self) -> None:
-        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith("csv:"):
+        if self.beta not in ("uniform", "street_class", "random") and not self.beta.startswith(
+            ("csv:", "traffic:")
+        ):
             raise ConfigError(
-                f"information.beta = {self.beta!r} is unknown; use uniform, street_class, random or csv:PATH"
+                f"information.beta = {self.beta!r} is unknown; "
+                "use uniform, street_class, random, csv:PATH or traffic:PATH"
             )
 
 
