@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+from fleetwatch.commands._paths import check_out_file, staged_file
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -40,12 +43,12 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--dpi", type=int, default=100, help="resolution (default 100)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=_run)
+    p.set_defaults(func=run)
 
 
-def _run(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch animate``: write the video (whole, or not at all); print its path."""
     import importlib.util
-    from pathlib import Path
 
     import matplotlib
 
@@ -53,22 +56,24 @@ def _run(args: argparse.Namespace) -> int:
     from fleetwatch.viz.animate import animate_run
     from fleetwatch.viz.runfolder import load_run
 
-    run = load_run(args.run_dir)
-    sr = run.strategy(args.strategy)
+    run_folder = load_run(args.run_dir)
+    sr = run_folder.strategy(args.strategy)
     if args.out:
         out = Path(args.out)
     else:
         ext = ".mp4" if importlib.util.find_spec("imageio_ffmpeg") else ".gif"
         out = Path(args.run_dir) / f"{sr.name}{ext}"
-    path = animate_run(
-        run,
-        out,
-        strategy=sr.name,
-        fps=args.fps,
-        speed=args.speed,
-        max_frames=args.max_frames,
-        dpi=args.dpi,
-        progress=not args.no_progress,
-    )
-    print(path)
+    out = check_out_file(out)
+    with staged_file(out) as tmp:
+        animate_run(
+            run_folder,
+            tmp,
+            strategy=sr.name,
+            fps=args.fps,
+            speed=args.speed,
+            max_frames=args.max_frames,
+            dpi=args.dpi,
+            progress=not args.no_progress,
+        )
+    print(out)
     return 0

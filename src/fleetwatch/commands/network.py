@@ -9,18 +9,14 @@ import textwrap
 import time
 from typing import Any
 
-__all__ = ["NETWORK_HELP", "add_network_option", "register"]
+from fleetwatch.commands._options import NETWORK_HELP, add_network_option
 
-NETWORK_HELP = (
-    "road network: eixample (built-in, synthetic; default), a nodes/edges CSV pair "
-    "(either file, or the folder holding it), a .graphml or .osm file, or place:QUERY "
-    "(OpenStreetMap, needs fleetwatch[osm])"
-)
+__all__ = ["NETWORK_HELP", "add_network_option", "register"]
 
 _INFO_EPILOG = """\
 examples:
   fleetwatch network info
-  fleetwatch network info --network ../shared/data/barcelona/eixample_edges.csv --json
+  fleetwatch network info --network data/eixample_edges.csv --json
   fleetwatch network info --network city.graphml
   fleetwatch network info --network 'place:Eixample, Barcelona, Spain'
 
@@ -32,18 +28,13 @@ See docs/networks.md for the file formats.
 _PLOT_EPILOG = """\
 examples:
   fleetwatch network plot --out eixample.png
-  fleetwatch network plot --network ../shared/data/barcelona/eixample_edges.csv \\
+  fleetwatch network plot --network data/eixample_edges.csv \\
       --beta street_class --out real-eixample.pdf
   fleetwatch network plot --beta random --seed 7 --out random-beta.png
 
 β sources: uniform (same β everywhere), street_class (by street type/highway
 class), random (seeded smooth random field), csv:PATH (segment,beta or u,v,beta).
 """
-
-
-def add_network_option(parser: argparse.ArgumentParser) -> None:
-    """Add the shared ``--network SPEC`` option (default ``eixample``) to ``parser``."""
-    parser.add_argument("--network", metavar="SPEC", default="eixample", help=NETWORK_HELP)
 
 
 def register(subparsers: Any) -> None:

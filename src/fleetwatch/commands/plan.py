@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from fleetwatch._errors import ConfigError
+from fleetwatch.commands._options import add_network_option
 
 __all__ = ["register", "run_plan"]
 
@@ -19,7 +20,7 @@ examples:
   fleetwatch plan cluster.json --planner milp --timing exact --time-limit 30
   fleetwatch plan cluster.json --planner milp --fallback paper --json
   fleetwatch plan --example real.json \\
-      --network ../shared/data/barcelona/eixample_edges.csv --drones 2
+      --network data/eixample_edges.csv --drones 2
 
 The instance format is documented in docs/planner.md. The objective is always
 re-evaluated from the routes by the independent validator; 'planned' is what the
@@ -46,12 +47,7 @@ def register(subparsers: Any) -> None:
         metavar="OUT.json",
         help="write a random example instance to OUT.json instead of solving",
     )
-    p.add_argument(
-        "--network",
-        metavar="SPEC",
-        default="eixample",
-        help="network of --example (eixample, a nodes/edges CSV pair, .graphml, ...)",
-    )
+    add_network_option(p, note="; the network of --example")
     p.add_argument("--drones", type=int, default=2, metavar="K", help="drones of --example")
     p.add_argument("--seed", type=int, default=0, help="seed of --example (and of the planner)")
     p.add_argument("--planner", choices=("milp", "fast", "shortest"), default="milp")

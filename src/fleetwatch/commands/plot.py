@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+from fleetwatch.commands._paths import check_out_dir, staged_dir
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -46,28 +49,33 @@ def register(subparsers: Any) -> None:
         help="planner call id of the 3D view (default: chosen automatically)",
     )
     p.add_argument("--dpi", type=int, default=150, help="PNG resolution (default 150)")
-    p.set_defaults(func=_run)
+    p.set_defaults(func=run)
 
 
-def _run(args: argparse.Namespace) -> int:
-    from pathlib import Path
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch plot``: write the figures of a run folder; print their paths.
 
+    The figures are drawn into a temporary folder and moved into place together, so an
+    interrupted command leaves no half-written figure.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     from fleetwatch.viz.figures import write_figures
     from fleetwatch.viz.runfolder import load_run
 
-    run = load_run(args.run_dir)
-    out = Path(args.out) if args.out else Path(args.run_dir) / "figures"
-    for path in write_figures(
-        run,
-        out,
-        fmt=args.format,
-        strategy=args.strategy,
-        time_s=args.time,
-        call_id=args.cluster,
-        dpi=args.dpi,
-    ):
-        print(path)
+    run_folder = load_run(args.run_dir)
+    out = check_out_dir(args.out if args.out else Path(args.run_dir) / "figures")
+    with staged_dir(out) as tmp:
+        written = write_figures(
+            run_folder,
+            tmp,
+            fmt=args.format,
+            strategy=args.strategy,
+            time_s=args.time,
+            call_id=args.cluster,
+            dpi=args.dpi,
+        )
+    for path in written:
+        print(out / path.relative_to(tmp))
     return 0

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
-__all__ = ["register"]
+from fleetwatch.commands._paths import check_out_file, staged_file
+
+__all__ = ["register", "run"]
 
 
 def register(subparsers: Any) -> None:
@@ -30,20 +33,20 @@ def register(subparsers: Any) -> None:
         metavar="S",
         help="include only this strategy (repeatable; default: all)",
     )
-    p.set_defaults(func=_run)
+    p.set_defaults(func=run)
 
 
-def _run(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch replay``: write the HTML page (whole, or not at all); print its path."""
     from fleetwatch.viz.replay import write_replay
     from fleetwatch.viz.runfolder import load_run
 
-    run = load_run(args.run_dir)
+    run_folder = load_run(args.run_dir)
     if args.strategy:
         for s in args.strategy:
-            run.strategy(s)  # a one-line error for an unknown name
-    out = Path(args.out) if args.out else Path(args.run_dir) / "replay.html"
-    path = write_replay(run, out, args.strategy)
-    print(f"{path} ({path.stat().st_size / 1e6:.2f} MB)")
+            run_folder.strategy(s)  # a one-line error for an unknown name
+    out = check_out_file(args.out if args.out else Path(args.run_dir) / "replay.html")
+    with staged_file(out) as tmp:
+        write_replay(run_folder, tmp, args.strategy)
+    print(f"{out} ({out.stat().st_size / 1e6:.2f} MB)")
     return 0

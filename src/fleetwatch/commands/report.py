@@ -7,7 +7,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-__all__ = ["register", "run_report_command"]
+from fleetwatch.commands._paths import check_out_dir, staged_dir
+
+__all__ = ["register", "run"]
 
 _EPILOG = """\
 examples:
@@ -36,18 +38,22 @@ def register(subparsers: Any) -> None:
     p.add_argument("--out", metavar="DIR", help="report folder (default: RESULTS/report)")
     p.add_argument("--confidence", type=float, default=0.95, help="confidence level (default 0.95)")
     p.add_argument("--no-plots", action="store_true", help="tables only")
-    p.set_defaults(func=run_report_command)
+    p.set_defaults(func=run)
 
 
-def run_report_command(args: argparse.Namespace) -> int:
-    """Run ``fleetwatch report`` with parsed arguments; return the exit code."""
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch report``: write the report folder's files (all or none); print Table I."""
     from fleetwatch._errors import ConfigError
     from fleetwatch.experiments.report import build_report
+    from fleetwatch.experiments.store import load_results
 
     if not 0 < args.confidence < 1:
         raise ConfigError(f"--confidence {args.confidence} must be between 0 and 1, e.g. 0.95")
-    out = Path(args.out) if args.out else Path(args.results) / "report"
-    files = build_report(args.results, out, confidence=args.confidence, plots=not args.no_plots)
-    print(files.table_md.read_text(encoding="utf-8"))
-    print(f"report written to {files.report_md} ({len(files.plots)} plots)", file=sys.stderr)
+    results = load_results(args.results)
+    out = check_out_dir(args.out if args.out else Path(args.results) / "report")
+    with staged_dir(out) as tmp:
+        files = build_report(results, tmp, confidence=args.confidence, plots=not args.no_plots)
+        table = files.table_md.read_text(encoding="utf-8")
+    print(table)
+    print(f"report written to {out / files.report_md.name} ({len(files.plots)} plots)", file=sys.stderr)
     return 0

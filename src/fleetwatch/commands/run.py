@@ -10,16 +10,18 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+from fleetwatch.commands._options import add_network_option
+from fleetwatch.commands._paths import check_out_dir, staged_dir
 from fleetwatch.params import STRATEGIES
 
-__all__ = ["default_out_dir", "register", "run_command"]
+__all__ = ["default_out_dir", "register", "run"]
 
 _EPILOG = """\
 examples:
   fleetwatch run                                  # the paper's set-up, all four strategies
   fleetwatch run --strategy decentralized --seed 3 --out runs/dec3
   fleetwatch run --config my.toml --planner milp
-  fleetwatch run --network ../shared/data/barcelona/eixample_edges.csv --drones 50
+  fleetwatch run --network data/eixample_edges.csv --drones 50
 
 Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
 runs/seed0-20260101-120000. Command-line options override the config file.
@@ -29,8 +31,6 @@ See docs/simulation.md for the model, the metrics and the run-folder layout.
 
 def register(subparsers: Any) -> None:
     """Add the ``run`` sub-command."""
-    from fleetwatch.commands.network import NETWORK_HELP
-
     p = subparsers.add_parser(
         "run",
         help="simulate the fleet with each strategy and print Table I",
@@ -45,7 +45,7 @@ def register(subparsers: Any) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--config", metavar="FILE.toml", help="parameter file (default: the paper's values)")
-    p.add_argument("--network", metavar="SPEC", help=NETWORK_HELP + "; overrides the config")
+    add_network_option(p, default=None, note="; overrides the config")
     p.add_argument(
         "--strategy",
         choices=(*STRATEGIES, "all"),
@@ -58,7 +58,7 @@ def register(subparsers: Any) -> None:
     p.add_argument("--planner", choices=("fast", "milp"), help="detour planner (default fast)")
     p.add_argument("--out", metavar="DIR", help="run folder (default runs/seed<SEED>-<time>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
-    p.set_defaults(func=run_command)
+    p.set_defaults(func=run)
 
 
 def default_out_dir(seed: int, now: datetime | None = None) -> Path:
@@ -67,10 +67,14 @@ def default_out_dir(seed: int, now: datetime | None = None) -> Path:
     return Path("runs") / f"seed{seed}-{stamp}"
 
 
-def run_command(args: argparse.Namespace) -> int:
-    """Run the simulation as the options say; print Table I."""
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch run``: simulate as the options say, write the run folder, print Table I.
+
+    The run folder appears only when the run has finished: an interrupted or failed run
+    leaves no partial folder.
+    """
     from fleetwatch.params import Parameters
-    from fleetwatch.sim import run
+    from fleetwatch.sim import run as run_strategies
 
     params = Parameters.from_toml(args.config) if args.config else Parameters()
     changes: dict[str, Any] = {}
@@ -88,10 +92,11 @@ def run_command(args: argparse.Namespace) -> int:
         changes["simulation.strategies"] = list(STRATEGIES) if args.strategy == "all" else [args.strategy]
     if changes:
         params = params.replace(**changes)
-    out = Path(args.out) if args.out else default_out_dir(params.seed)
+    out = check_out_dir(args.out if args.out else default_out_dir(params.seed))
     progress = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
-    result = run(params, out_dir=out, progress=progress)
+    with staged_dir(out) as tmp:
+        result = run_strategies(params, out_dir=tmp, progress=progress)
     print(result.table)
     if not args.quiet:
         bad = {s: m["invariant_violations"] for s, m in result.metrics.items() if m["invariant_violations"]}

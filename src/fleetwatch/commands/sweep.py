@@ -6,12 +6,14 @@ import argparse
 import sys
 from typing import Any
 
-__all__ = ["register", "run_sweep_command"]
+from fleetwatch.commands._paths import check_out_dir
+
+__all__ = ["register", "run"]
 
 _EPILOG = """\
 examples:
   fleetwatch sweep table1.toml --workers 2 --out results/table1
-  fleetwatch sweep big.toml --ray auto --out /shared/results/big     # running Ray cluster
+  fleetwatch sweep big.toml --ray auto --out /data/results/big     # running Ray cluster
   fleetwatch sweep big.toml --ray local --workers 8                  # Ray on this machine
 
 A sweep file lists a [grid] of values (cartesian product) and/or [[points]] of dotted
@@ -57,11 +59,18 @@ def register(subparsers: Any) -> None:
         help="run on Ray: 'local' starts Ray here, 'auto' joins the running cluster, or an address "
         "(needs fleetwatch[ray])",
     )
+    p.add_argument(
+        "--ray-timeout",
+        type=float,
+        default=30.0,
+        metavar="SECONDS",
+        help="give up when the Ray cluster does not answer within this time (default 30)",
+    )
     p.add_argument("--timeout", type=float, metavar="SECONDS", help="wall-time limit of one run")
     p.add_argument("--retry-failed", action="store_true", help="also redo runs recorded as failed")
     p.add_argument("--dry-run", action="store_true", help="list the runs and exit")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.set_defaults(func=run_sweep_command)
+    p.set_defaults(func=run)
 
 
 def _example_path(name: str) -> Any:
@@ -77,8 +86,8 @@ def _example_path(name: str) -> Any:
     return path
 
 
-def run_sweep_command(args: argparse.Namespace) -> int:
-    """Run ``fleetwatch sweep`` with parsed arguments; return the exit code."""
+def run(args: argparse.Namespace) -> int:
+    """Run ``fleetwatch sweep``; return the exit code (1 if a run failed or crashed)."""
     from fleetwatch._errors import ConfigError
     from fleetwatch.experiments.runner import run_sweep
     from fleetwatch.experiments.sweepfile import describe_point, load_sweep
@@ -92,11 +101,13 @@ def run_sweep_command(args: argparse.Namespace) -> int:
             print(f"{r.run_id}  {describe_point(r.point, list(r.point))}")
         print(f"{len(sweep.runs)} runs", file=sys.stderr)
         return 0
+    out = check_out_dir(args.out if args.out is not None else f"{sweep.name}.results")
     outcome = run_sweep(
         sweep,
-        args.out,
+        out,
         workers=args.workers,
         ray_address=args.ray,
+        ray_timeout_s=args.ray_timeout,
         timeout_s=args.timeout,
         retry_failed=args.retry_failed,
         progress=not args.no_progress,

@@ -32,22 +32,24 @@ from __future__ import annotations
 
 import datetime as _dt
 import json
+import logging
 import multiprocessing as mp
 import multiprocessing.connection
 import os
 import signal
+import socket
 import sys
+import threading
 import time
 import traceback as _tb
 from collections import deque
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from fleetwatch._errors import ConfigError, FleetwatchError, MissingExtraError
+from fleetwatch._signals import sigterm_raises
 from fleetwatch.experiments import store
 from fleetwatch.experiments.sweepfile import RunSpec, Sweep, load_sweep
 from fleetwatch.params import Parameters
@@ -173,6 +175,7 @@ def run_sweep(
     *,
     workers: int | None = None,
     ray_address: str | None = None,
+    ray_timeout_s: float = 30.0,
     run_fn: RunFunction | None = None,
     timeout_s: float | None = None,
     retry_failed: bool = False,
@@ -191,6 +194,9 @@ def run_sweep(
         default: the number of CPUs.
     ray_address
         ``None`` for the local pool; ``"local"``, ``"auto"`` or a cluster address for Ray.
+    ray_timeout_s
+        Give up joining a Ray cluster (``"auto"`` or an address) that does not answer
+        within this many seconds.
     run_fn
         Function performing one run (module-level, importable); default
         :func:`simulate_metrics`.
@@ -209,17 +215,22 @@ def run_sweep(
     Raises
     ------
     ConfigError
-        Bad ``workers`` or ``timeout_s``.
+        Bad ``workers``, ``timeout_s`` or ``ray_timeout_s``.
     FleetwatchError
-        Another sweep holds the output folder, or Ray cannot start.
+        Another sweep holds the output folder, or Ray cannot start or does not answer.
     """
     sw = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     if workers is not None and workers < 1:
         raise ConfigError(f"--workers {workers} must be ≥ 1")
     if timeout_s is not None and not timeout_s > 0:
         raise ConfigError(f"--timeout {timeout_s} must be positive (seconds)")
+    if not ray_timeout_s > 0:
+        raise ConfigError(f"--ray-timeout {ray_timeout_s} must be positive (seconds)")
     n_workers = workers or os.cpu_count() or 1
     out = Path(out_dir) if out_dir is not None else Path(f"{sw.name}.results")
+    if ray_address not in (None, "local", "auto"):
+        # Before the output folder and the progress bar: a wrong address fails at once.
+        _probe_address(ray_address, ray_timeout_s)
     outcome = SweepOutcome(out_dir=out, planned=len(sw.runs), run_ids=[r.run_id for r in sw.runs])
     with store.lock_store(out):
         store.remove_stale_tmp(out)
@@ -233,7 +244,7 @@ def run_sweep(
             if ray_address is None:
                 _run_local(todo, out, n_workers, run_fn, timeout_s, outcome, bar)
             else:
-                _run_ray(todo, out, ray_address, workers, run_fn, timeout_s, outcome, bar)
+                _run_ray(todo, out, ray_address, ray_timeout_s, workers, run_fn, timeout_s, outcome, bar)
         finally:
             bar.close()
     return outcome
@@ -282,28 +293,6 @@ class _Bar:
 
 def _progress_bar(total: int, initial: int, *, enabled: bool) -> _Bar:
     return _Bar(total, initial, enabled)
-
-
-class _Stop(KeyboardInterrupt):
-    """SIGTERM received: stop the sweep like Ctrl-C (finished results are already stored)."""
-
-
-@contextmanager
-def _sigterm_stops() -> Iterator[None]:
-    """Turn SIGTERM into :class:`_Stop` so that workers are cleaned up (main thread only)."""
-
-    def handler(signum: int, frame: FrameType | None) -> None:
-        raise _Stop
-
-    try:
-        previous = signal.signal(signal.SIGTERM, handler)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
 
 
 def _child(spec: RunSpec, run_fn: RunFunction | None, out: str) -> None:
@@ -360,7 +349,7 @@ def _run_local(
     pending = deque(todo)
     # sentinel → (process, spec, monotonic start, ISO start)
     running: dict[int, tuple[Any, RunSpec, float, str]] = {}
-    with _sigterm_stops():
+    with sigterm_raises():
         try:
             while pending or running:
                 while pending and len(running) < workers:
@@ -425,7 +414,64 @@ def _ray_task(spec: RunSpec, run_fn: RunFunction | None) -> dict[str, Any]:
     return execute_run(spec, run_fn)
 
 
-def _init_ray(ray: Any, address: str, workers: int | None) -> bool:
+def _probe_address(address: str, timeout_s: float) -> None:
+    """Fail fast when nothing listens at a cluster address (``ray.init`` would wait long).
+
+    One TCP connection to the address the user gave (``host:port`` or
+    ``ray://host:port``; Ray's default ports when the port is left out), nothing else.
+    """
+    client = address.startswith("ray://")
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        host, port = hostport, "10001" if client else "6379"
+    host = host.strip("[]")  # an IPv6 literal
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except (OSError, ValueError) as exc:
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc) or type(exc).__name__
+        raise FleetwatchError(
+            f"no Ray cluster answers at {address!r} ({why}); start one with 'ray start --head', "
+            "check the address, or use --ray local"
+        ) from None
+
+
+def _not_main_thread_note(record: logging.LogRecord) -> bool:
+    # Ray notes that it sets no SIGTERM handler outside the main thread; the sweep sets
+    # its own (sigterm_raises), so the note would only puzzle the user.
+    return not record.getMessage().startswith("SIGTERM handler is not set")
+
+
+def _init_within(ray: Any, address: str, timeout_s: float, kwargs: dict[str, Any]) -> None:
+    """``ray.init(address=address)``, given up after ``timeout_s`` (a cluster that hangs)."""
+    box: dict[str, BaseException] = {}
+
+    def target() -> None:
+        try:
+            ray.init(address=address, **kwargs)
+        except BaseException as exc:  # handed to the caller
+            box["error"] = exc
+
+    # A daemon thread: if Ray never answers, the process may still end.
+    thread = threading.Thread(target=target, name="fleetwatch-ray-init", daemon=True)
+    worker_log = logging.getLogger("ray._private.worker")
+    worker_log.addFilter(_not_main_thread_note)
+    try:
+        thread.start()
+        thread.join(timeout_s)
+    finally:
+        worker_log.removeFilter(_not_main_thread_note)
+    if thread.is_alive():
+        raise FleetwatchError(
+            f"the Ray cluster at {address!r} did not answer within {timeout_s:g} s; check that it "
+            "runs ('ray status'), raise --ray-timeout, or use --ray local"
+        )
+    if "error" in box:
+        raise box["error"]
+
+
+def _init_ray(ray: Any, address: str, workers: int | None, timeout_s: float = 30.0) -> bool:
     """Connect to / start Ray; return whether this call started it (and must stop it)."""
     if ray.is_initialized():
         return False
@@ -436,10 +482,11 @@ def _init_ray(ray: Any, address: str, workers: int | None) -> bool:
         else:
             if workers is not None:
                 raise ConfigError("--workers applies to --ray local only; a cluster has its own CPUs")
-            ray.init(address=address, **kwargs)
+            _init_within(ray, address, timeout_s, kwargs)
     except (ConnectionError, RuntimeError, ValueError) as exc:
+        text = str(exc).splitlines()
         raise FleetwatchError(
-            f"cannot connect to the Ray cluster at {address!r} ({str(exc).splitlines()[0]}); "
+            f"cannot connect to the Ray cluster at {address!r} ({text[0] if text else type(exc).__name__}); "
             "start one with 'ray start --head' or use --ray local"
         ) from None
     return True
@@ -449,6 +496,7 @@ def _run_ray(
     todo: Sequence[RunSpec],
     out: Path,
     address: str,
+    ray_timeout_s: float,
     workers: int | None,
     run_fn: RunFunction | None,
     timeout_s: float | None,
@@ -461,7 +509,7 @@ def _run_ray(
         raise MissingExtraError("Ray sweeps", "ray") from None
     if not todo:
         return
-    started_here = _init_ray(ray, address, workers)
+    started_here = _init_ray(ray, address, workers, ray_timeout_s)
     try:
         task = ray.remote(num_cpus=1, max_retries=1)(_ray_task)
         # At most one task per cluster CPU in flight: a sweep of thousands of runs does
@@ -470,7 +518,7 @@ def _run_ray(
         capacity = max(1, int(ray.cluster_resources().get("CPU", 1)))
         pending = deque(todo)
         flight: dict[Any, tuple[RunSpec, float, str]] = {}
-        with _sigterm_stops():
+        with sigterm_raises():
             try:
                 while pending or flight:
                     while pending and len(flight) < capacity:
