@@ -4,8 +4,9 @@ Each sub-command lives in its own module under :mod:`fleetwatch.commands` and ex
 ``register(subparsers)``, which adds its parser and sets ``run(args) -> int`` as the
 function to call; :func:`main` wires them up. What the user sees when things go wrong:
 
-- a user error (:class:`~fleetwatch.FleetwatchError`) or an operating-system error on a
-  file (:class:`OSError`): one line ``fleetwatch: error: …``, exit code 2;
+- a user error (:class:`~fleetwatch.FleetwatchError`), a usage error (an unknown
+  option, a bad option value) or an operating-system error on a file
+  (:class:`OSError`): one line ``fleetwatch: error: …``, exit code 2;
 - Ctrl-C (SIGINT) or SIGTERM: one line ``fleetwatch: interrupted``, exit code 130 or
   143 (128 + the signal number, as a shell reports a process ended by the signal);
   commands write their outputs under temporary names, so nothing half-written is left;
@@ -23,7 +24,7 @@ import signal
 import sys
 import warnings
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from fleetwatch._errors import FleetwatchError, FleetwatchWarning
 from fleetwatch._signals import Terminated, sigterm_raises
@@ -38,11 +39,22 @@ EXIT_USER_ERROR = 2
 EXIT_INTERNAL_ERROR = 1
 
 
+class _Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line, like every other error."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print ``fleetwatch: error: <command>: <message>`` and exit with code 2."""
+        where = self.prog.removeprefix("fleetwatch").strip()
+        prefix = f"{where}: " if where else ""
+        self.exit(EXIT_USER_ERROR, f"fleetwatch: error: {prefix}{message}; see {self.prog} --help\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """Return the argument parser with every sub-command."""
     from fleetwatch import __version__
 
-    parser = argparse.ArgumentParser(
+    # Sub-parsers are made with the parent's class, so every level gets one-line errors.
+    parser = _Parser(
         prog="fleetwatch",
         description=(
             "Delivery drones that monitor city traffic on the way: cooperative detour "

@@ -79,3 +79,22 @@ def test_bug_is_one_line_unless_asked(
     monkeypatch.setenv("FLEETWATCH_TRACEBACK", "1")
     with pytest.raises(ZeroDivisionError):
         cli.main([])
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["fly"], "fleetwatch: error: argument COMMAND: invalid choice: 'fly'"),
+        (["run", "--seed", "x"], "fleetwatch: error: run: argument --seed: invalid int value: 'x'"),
+        (["network", "info", "--bogus"], "fleetwatch: error: unrecognized arguments: --bogus"),
+    ],
+)
+def test_usage_errors_are_one_line(
+    argv: list[str], expected: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A usage error is one line naming the command and its --help, exit 2 (no usage block)."""
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(expected) and "--help" in err
