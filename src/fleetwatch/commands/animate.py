@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from fleetwatch._errors import ConfigError
 from fleetwatch.commands._paths import check_out_file, staged_file
 
 __all__ = ["register", "run"]
@@ -64,6 +65,9 @@ def run(args: argparse.Namespace) -> int:
         ext = ".mp4" if importlib.util.find_spec("imageio_ffmpeg") else ".gif"
         out = Path(args.run_dir) / f"{sr.name}{ext}"
     out = check_out_file(out)
+    if out.suffix.lower() not in (".mp4", ".gif"):
+        # Checked here: the writer sees only the temporary name.
+        raise ConfigError(f"animation file {out.name!r} must end in .mp4 or .gif")
     with staged_file(out) as tmp:
         animate_run(
             run_folder,
