@@ -2,7 +2,11 @@
 
 import sys
 
-from fleetwatch.cli import main
+try:
+    from fleetwatch.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the modules load
+    print("fleetwatch: interrupted", file=sys.stderr)
+    sys.exit(130)
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -110,12 +110,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 ok, 1 a run failed (sweep) or an internal error, 2 a user error, 130 / 143
         interrupted by SIGINT / SIGTERM.
     """
+    try:
+        with sigterm_raises():
+            return _dispatch(argv)
+    except Terminated:
+        print("fleetwatch: interrupted", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    except KeyboardInterrupt:
+        print("fleetwatch: interrupted", file=sys.stderr)
+        return 128 + signal.SIGINT
+
+
+def _dispatch(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return 0
-    with warnings.catch_warnings(), sigterm_raises():
+    with warnings.catch_warnings():
         warnings.simplefilter("always", FleetwatchWarning)
         warnings.showwarning = _show_warning
         try:
@@ -123,12 +135,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         except FleetwatchError as exc:
             print(f"fleetwatch: error: {exc}", file=sys.stderr)
             return EXIT_USER_ERROR
-        except Terminated:
-            print("fleetwatch: interrupted", file=sys.stderr)
-            return 128 + signal.SIGTERM
-        except KeyboardInterrupt:
-            print("fleetwatch: interrupted", file=sys.stderr)
-            return 128 + signal.SIGINT
         except OSError as exc:
             print(f"fleetwatch: error: {_os_error_text(exc)}", file=sys.stderr)
             return EXIT_USER_ERROR

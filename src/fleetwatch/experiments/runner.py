@@ -423,8 +423,12 @@ def _probe_address(address: str, timeout_s: float) -> None:
     client = address.startswith("ray://")
     hostport = address.removeprefix("ray://")
     host, sep, port = hostport.rpartition(":")
-    if not sep or not port.isdigit():
+    if not sep or hostport.endswith("]"):  # no port, or a bare [IPv6] literal
         host, port = hostport, "10001" if client else "6379"
+    elif not port.isdigit():
+        raise ConfigError(
+            f"--ray {address}: the port {port!r} is not a number; give HOST:PORT, e.g. 10.0.0.5:6379"
+        )
     host = host.strip("[]")  # an IPv6 literal
     try:
         with socket.create_connection((host, int(port)), timeout=timeout_s):
