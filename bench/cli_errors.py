@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tempfile
@@ -239,8 +240,8 @@ def cases() -> list[Case]:
     add(g, "--ray-timeout 0", "sweep", "s.toml", "--ray", "127.0.0.1:1", "--ray-timeout", "0", files=s)
     add(g, "--ray address where nothing listens", "sweep", "s.toml", "--ray", "127.0.0.1:1", files=s)
     add(g, "--ray address without a port number", "sweep", "s.toml", "--ray", "127.0.0.1:x", files=s)
-    add(g, "--report --confidence 1.5", "report", "res", "--confidence", "1.5", needs=("res",))
-    add(g, "--report --confidence 0", "report", "res", "--confidence", "0", needs=("res",))
+    add(g, "report --confidence 1.5", "report", "res", "--confidence", "1.5", needs=("res",))
+    add(g, "report --confidence 0", "report", "res", "--confidence", "0", needs=("res",))
     add(g, "plot --format gif", "plot", "run", "--format", "gif", needs=("run",))
     add(g, "plot unknown --strategy", "plot", "run", "--strategy", "nope", needs=("run",))
     add(g, "plot --cluster that does not exist", "plot", "run", "--cluster", "999", needs=("run",))
@@ -604,6 +605,10 @@ def render(outcomes: list[Outcome], version: str) -> str:
     return "\n".join(out) + "\n"
 
 
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
+
+
 def main() -> int:
     """Run the cases; write the table; exit 1 if a case is not clean."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -616,6 +621,8 @@ def main() -> int:
     if opts.only:
         t = opts.only.lower()
         todo = [c for c in todo if t in f"{c.group} {c.kind} {' '.join(c.argv)}".lower()]
+    # SIGTERM ends like Ctrl-C, so the temporary case folders are removed.
+    signal.signal(signal.SIGTERM, _raise_interrupt)
     version = _fleetwatch(["--version"], ROOT).stdout.split()[-1]
     with tempfile.TemporaryDirectory(prefix="fleetwatch-errors-") as tmp:
         root = Path(tmp)
