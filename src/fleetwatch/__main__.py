@@ -1,6 +1,12 @@
 """Allow ``python -m fleetwatch``: the same entry point as the ``fleetwatch`` command."""
 
-from fleetwatch.cli import main
+import sys
+
+try:
+    from fleetwatch.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the modules load
+    print("fleetwatch: interrupted", file=sys.stderr)
+    sys.exit(130)
 
 if __name__ == "__main__":
     raise SystemExit(main())

@@ -1,11 +1,13 @@
-"""Command-line flags built from the fields of :class:`~fleetwatch.planner.PlannerOptions`.
+"""Options shared by several sub-commands, so that every command words them alike.
 
-:func:`add_planner_flags` adds one flag per option (name, choices, type and help from
-the field's metadata; nested :class:`~fleetwatch.planner.MilpSettings` fields get a
-``--milp-`` prefix), and :func:`planner_options_from_args` turns the parsed flags back
-into an options object on top of a base (the library defaults, or a run's
-``[planner]`` section). Every command that plans uses the pair, so a new option
-appears on every command at once.
+- ``--network SPEC``: :func:`add_network_option` (one help text, :data:`NETWORK_HELP`).
+- The planner options: :func:`add_planner_flags` adds one flag per field of
+  :class:`~fleetwatch.planner.PlannerOptions` (name, choices, type and help from the
+  field's metadata; nested :class:`~fleetwatch.planner.MilpSettings` fields get a
+  ``--milp-`` prefix), and :func:`planner_options_from_args` turns the parsed flags back
+  into an options object on top of a base (the library defaults, or a run's
+  ``[planner]`` section). Every command that plans uses the pair, so a new option
+  appears on every command at once.
 """
 
 from __future__ import annotations
@@ -17,7 +19,13 @@ from typing import Any, get_type_hints
 
 from fleetwatch.planner.options import PlannerOptions
 
-__all__ = ["add_planner_flags", "planner_options_from_args"]
+__all__ = [
+    "DEFAULT_NETWORK",
+    "NETWORK_HELP",
+    "add_network_option",
+    "add_planner_flags",
+    "planner_options_from_args",
+]
 
 _DEST = "planner_opt__"
 
@@ -89,3 +97,32 @@ def planner_options_from_args(args: argparse.Namespace, base: PlannerOptions | N
     for head, changes in nested.items():
         top[head] = replace(getattr(opts, head), **changes)
     return replace(opts, **top)
+
+
+DEFAULT_NETWORK = "barcelona-eixample"
+"""= :data:`fleetwatch.network.DEFAULT_NETWORK`, written out so that building the parser
+does not import numpy/scipy (a test checks the two agree)."""
+
+NETWORK_HELP = (
+    "road network: barcelona-eixample (built-in, real; default), barcelona-city (built-in, "
+    "real), eixample or eixample-synthetic (built-in, synthetic grid), a nodes/edges CSV pair "
+    "(either file, or the folder holding it), a .graphml or .osm file, or place:QUERY "
+    "(OpenStreetMap, needs fleetwatch[osm])"
+)
+
+
+def add_network_option(
+    parser: argparse.ArgumentParser, *, default: str | None = DEFAULT_NETWORK, note: str = ""
+) -> None:
+    """Add the shared ``--network SPEC`` option to ``parser``.
+
+    Parameters
+    ----------
+    parser
+        The sub-command's parser.
+    default
+        Default spec; ``None`` when another source (a config file) decides.
+    note
+        Words appended to the shared help, e.g. ``"; overrides the config"``.
+    """
+    parser.add_argument("--network", metavar="SPEC", default=default, help=NETWORK_HELP + note)

@@ -9,25 +9,16 @@ import textwrap
 import time
 from typing import Any
 
+from fleetwatch.commands._options import DEFAULT_NETWORK, NETWORK_HELP, add_network_option
+
 __all__ = ["DEFAULT_NETWORK", "NETWORK_HELP", "add_network_option", "register"]
-
-DEFAULT_NETWORK = "barcelona-eixample"
-"""= :data:`fleetwatch.network.DEFAULT_NETWORK`, written out so that building the parser
-does not import numpy/scipy (a test checks the two agree)."""
-
-NETWORK_HELP = (
-    "road network: barcelona-eixample (built-in, real; default), barcelona-city (built-in, "
-    "real), eixample or eixample-synthetic (built-in, synthetic grid), a nodes/edges CSV pair "
-    "(either file, or the folder holding it), a .graphml or .osm file, or place:QUERY "
-    "(OpenStreetMap, needs fleetwatch[osm])"
-)
 
 _INFO_EPILOG = """\
 examples:
   fleetwatch network info
   fleetwatch network info --network eixample --json
   fleetwatch network info --network barcelona-city
-  fleetwatch network info --network path/to/edges.csv
+  fleetwatch network info --network data/eixample_edges.csv
   fleetwatch network info --network city.graphml
   fleetwatch network info --network 'place:Eixample, Barcelona, Spain'
 
@@ -45,11 +36,6 @@ examples:
 β sources: uniform (same β everywhere), street_class (by street type/highway
 class), random (seeded smooth random field), csv:PATH (segment,beta or u,v,beta).
 """
-
-
-def add_network_option(parser: argparse.ArgumentParser) -> None:
-    """Add the shared ``--network SPEC`` option (default ``barcelona-eixample``) to ``parser``."""
-    parser.add_argument("--network", metavar="SPEC", default=DEFAULT_NETWORK, help=NETWORK_HELP)
 
 
 def register(subparsers: Any) -> None:

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 
 from fleetwatch._errors import ConfigError
-from fleetwatch.commands._options import add_planner_flags, planner_options_from_args
+from fleetwatch.commands._options import add_network_option, add_planner_flags, planner_options_from_args
 
-__all__ = ["register", "run_plan"]
+__all__ = ["register", "run"]
 
 _EPILOG = """\
 examples:
@@ -21,7 +21,8 @@ examples:
   fleetwatch plan cluster.json                      # the fast planner
   fleetwatch plan cluster.json --planner milp --timing exact --time-limit 30
   fleetwatch plan cluster.json --planner milp --fallback paper --json
-  fleetwatch plan --example real.json --network eixample_edges.csv --drones 2
+  fleetwatch plan --example real.json \\
+      --network data/eixample_edges.csv --drones 2
 
 The instance format is documented in docs/planner.md. The objective is always
 re-evaluated from the routes by the independent validator; 'planned' is what the
@@ -48,20 +49,15 @@ def register(subparsers: Any) -> None:
         metavar="OUT.json",
         help="write a random example instance to OUT.json instead of solving",
     )
-    p.add_argument(
-        "--network",
-        metavar="SPEC",
-        default="eixample",
-        help="network of --example (eixample, a nodes/edges CSV pair, .graphml, ...)",
-    )
+    add_network_option(p, note="; the network of --example")
     p.add_argument("--drones", type=int, default=2, metavar="K", help="drones of --example")
     p.add_argument("--seed", type=int, default=0, help="seed of --example (and of the planner)")
     add_planner_flags(p.add_argument_group("planner options (the [planner] section of a config)"))
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.set_defaults(func=run_plan)
+    p.set_defaults(func=run)
 
 
-def run_plan(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     """Run ``fleetwatch plan``; return the exit code."""
     from fleetwatch.planner import PlanningInstance, plan
 

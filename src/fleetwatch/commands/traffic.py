@@ -34,7 +34,7 @@ prints the time-mean errors per strategy. SUMO is not needed.
 
 def register(subparsers: Any) -> None:
     """Add ``traffic`` with its ``build``, ``evaluate`` and ``plot`` actions to the CLI."""
-    from fleetwatch.commands.network import add_network_option
+    from fleetwatch.commands._options import add_network_option
     from fleetwatch.traffic.settings import TrafficParams
 
     dflt = TrafficParams()
