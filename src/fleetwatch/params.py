@@ -126,11 +126,13 @@ class SimulationParams:
     dispatch: str = _spec("closest", choices=("closest", "fifo"), doc="parcel choice of an available drone")
 
     def __post_init__(self) -> None:
+        # The strategy registry imports this module, so it is looked up at check time.
+        from fleetwatch.sim.strategies import strategy_names
+
+        names = strategy_names()
         for s in self.strategies:
-            if s not in STRATEGIES:
-                raise ConfigError(
-                    f"simulation.strategies: unknown strategy {s!r}; use {', '.join(STRATEGIES)}"
-                )
+            if s not in names:
+                raise ConfigError(f"simulation.strategies: unknown strategy {s!r}; use {', '.join(names)}")
         if not self.strategies:
             raise ConfigError("simulation.strategies is empty; name at least one strategy")
         if len(set(self.strategies)) != len(self.strategies):

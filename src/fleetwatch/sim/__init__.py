@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from fleetwatch.information import InformationModel
+from fleetwatch.io import load_network
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES, Parameters
 from fleetwatch.planner.result import PlannerOptions
@@ -30,11 +31,10 @@ from fleetwatch.sim.simulator import (
     SimulationInvariantError,
     StrategyResult,
     build_information,
-    load_run_network,
     simulate,
 )
 from fleetwatch.sim.strategies import check_strategy
-from fleetwatch.sim.table import format_markdown, format_text
+from fleetwatch.sim.table import format_text
 
 __all__ = [
     "RECOMPUTED_KEYS",
@@ -79,11 +79,6 @@ class RunResult:
         """Table I (and the run facts) as plain text."""
         return format_text(self.metrics)
 
-    @property
-    def markdown(self) -> str:
-        """Table I (and the run facts) as Markdown."""
-        return format_markdown(self.metrics)
-
 
 def run(
     params: Parameters,
@@ -122,7 +117,7 @@ def run(
     if names != list(params.simulation.strategies):
         # The saved config says which strategies the folder holds.
         params = params.replace(**{"simulation.strategies": names})
-    net = network if network is not None else load_run_network(params.network)
+    net = network if network is not None else load_network(params.network)
     inf = info if info is not None else build_information(net, params)
     out = RunResult(params=params)
     for s in names:

@@ -2,8 +2,8 @@
 linked; a cluster is a connected component of that graph.
 
 Computed at every communication tick, so it is kept cheap: a k-d tree gives the linked
-pairs and a union–find merges them (a sparse-graph component search costs more than
-the whole tick for a few dozen drones).
+pairs and a vectorised union–find merges them (a sparse-graph component search costs
+more than the whole tick for a few dozen drones).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-__all__ = ["components", "groups", "new_join_clusters"]
+__all__ = ["components", "groups", "joined", "new_join_clusters"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -24,30 +24,42 @@ def components(positions: FloatArray, comm_range_m: float) -> IntArray:
     if n == 0:
         return np.empty(0, dtype=np.int64)
     pairs = cKDTree(positions).query_pairs(comm_range_m, output_type="ndarray")
-    parent = list(range(n))
-
-    def find(i: int) -> int:
-        while parent[i] != i:
-            parent[i] = parent[parent[i]]
-            i = parent[i]
-        return i
-
-    for a, b in pairs.tolist():
-        ra, rb = find(a), find(b)
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    labels = np.empty(n, dtype=np.int64)
-    seen: dict[int, int] = {}
-    for i in range(n):
-        labels[i] = seen.setdefault(find(i), len(seen))
-    return labels
+    if pairs.shape[0] == 0:
+        return np.arange(n, dtype=np.int64)
+    parent = np.arange(n, dtype=np.int64)
+    # Vectorised union–find: hook every pair's larger root under its smaller root and
+    # compress, until no pair links two roots (a few rounds for drone clusters).
+    a, b = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
+    while True:
+        ra, rb = parent[a], parent[b]
+        differ = ra != rb
+        if not differ.any():
+            break
+        lo, hi = np.minimum(ra, rb)[differ], np.maximum(ra, rb)[differ]
+        np.minimum.at(parent, hi, lo)
+        while True:
+            grand = parent[parent]
+            if np.array_equal(grand, parent):
+                break
+            parent = grand
+    # Every component's root is its smallest member; number them by first member.
+    roots = np.flatnonzero(parent == np.arange(n))
+    rank = np.empty(n, dtype=np.int64)
+    rank[roots] = np.arange(roots.shape[0], dtype=np.int64)
+    return rank[parent]
 
 
 def groups(labels: IntArray) -> list[IntArray]:
-    """Members of every cluster with at least two drones, by label."""
-    order = np.argsort(labels, kind="stable")
-    cuts = np.flatnonzero(np.diff(labels[order])) + 1
-    return [g.astype(np.int64) for g in np.split(order, cuts) if g.shape[0] >= 2]
+    """Members of every cluster with at least two drones, by label (members ascending)."""
+    if labels.shape[0] == 0:
+        return []
+    counts = np.bincount(labels)
+    big = np.flatnonzero(counts >= 2)
+    if big.shape[0] == 0:
+        return []
+    order = np.argsort(labels, kind="stable").astype(np.int64)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    return [order[starts[c] : starts[c + 1]] for c in big.tolist()]
 
 
 def new_join_clusters(labels: IntArray, prev_labels: IntArray) -> list[IntArray]:
@@ -57,4 +69,10 @@ def new_join_clusters(labels: IntArray, prev_labels: IntArray) -> list[IntArray]
     previous tick: a drone joined, or two clusters met. Clusters that only lost
     members, or stayed the same, do not trigger.
     """
-    return [g for g in groups(labels) if np.any(prev_labels[g] != prev_labels[g[0]])]
+    return [g for g in groups(labels) if joined(g, prev_labels)]
+
+
+def joined(members: IntArray, prev_labels: IntArray) -> bool:
+    """Whether two of ``members`` were in different clusters at the previous tick."""
+    prev = prev_labels[members]
+    return bool(np.any(prev != prev[0]))

@@ -17,7 +17,7 @@ from fleetwatch._errors import ConfigError
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import FleetParams
 
-__all__ = ["FleetStart", "charging_stations", "flight_pct", "initial_fleet"]
+__all__ = ["FleetStart", "charging_stations", "flight_pct", "flight_pct_per_m", "flight_s", "initial_fleet"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -96,6 +96,20 @@ def charging_stations(network: RoadNetwork, fleet: FleetParams) -> IntArray:
     return nodes[np.sort(first)].astype(np.int64)
 
 
+def _pct_per_s(fleet: FleetParams) -> float:
+    return fleet.consumption_pct_per_min / 60.0
+
+
 def flight_pct(seconds: float | FloatArray, fleet: FleetParams) -> float | FloatArray:
     """Battery percent used by ``seconds`` of flight."""
-    return seconds * (fleet.consumption_pct_per_min / 60.0)
+    return seconds * _pct_per_s(fleet)
+
+
+def flight_s(pct: float | FloatArray, fleet: FleetParams) -> float | FloatArray:
+    """Seconds of flight that ``pct`` battery percent buys (the inverse of :func:`flight_pct`)."""
+    return pct / _pct_per_s(fleet)
+
+
+def flight_pct_per_m(fleet: FleetParams) -> float:
+    """Battery percent used per metre flown at ``fleet.speed_mps``."""
+    return _pct_per_s(fleet) / fleet.speed_mps
