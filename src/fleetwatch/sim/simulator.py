@@ -163,7 +163,7 @@ class _Sim:
         self.strategy = strategy
         self.info = info
         self.start = start
-        self.fleet = FleetState(planner.network, start)
+        self.fleet = FleetState(planner.network, start, track_scans=strategy.communicates)
         self.parcels = parcels
         self.stations = stations
         self.recorder = Recorder()
@@ -175,8 +175,6 @@ class _Sim:
         self.n_delivered = 0
         self.tallies = Tallies(min_battery=float(start.start_battery_pct.min()) if self.fleet.n else 100.0)
         self.prev_labels = np.arange(self.fleet.n, dtype=np.int64)
-        # (drone, segment) scans since the last tick: the belief columns a sync must merge.
-        self.scans: list[tuple[int, int]] = []
 
     @property
     def network(self) -> RoadNetwork:
@@ -213,10 +211,7 @@ class _Sim:
         seg = arc // 2
         fleet.battery[k] -= flight_pct(t1 - t0, self.params.fleet)
         gain = float(self.info.reward_at(seg, t1, fleet.true_last))
-        fleet.true_last[seg] = t1
-        fleet.belief[k, seg] = max(fleet.belief[k, seg], t1)
-        if self.strategy.communicates:
-            self.scans.append((k, seg))
+        fleet.scan(k, seg, t1)
         tallies.total_gain += gain
         b = float(fleet.battery[k])
         tallies.min_battery = min(tallies.min_battery, b)
@@ -317,26 +312,6 @@ class _Sim:
                 self._start_charge(k)
 
     # Communication.
-    def _sync_beliefs(self, clusters: list[IntArray], joined: list[bool]) -> None:
-        """Every cluster adopts the element-wise max of its members' beliefs.
-
-        A cluster that did not gain a member was in sync at the previous tick, so only
-        the segments its members scanned since then can differ: only those are merged.
-        """
-        belief = self.fleet.belief
-        scanned: dict[int, list[int]] = {}
-        for k, seg in self.scans:
-            scanned.setdefault(k, []).append(seg)
-        self.scans = []
-        for members, new in zip(clusters, joined, strict=True):
-            if new:
-                belief[members] = belief[members].max(axis=0)
-                continue
-            cols = [s for k in members.tolist() for s in scanned.get(k, ())]
-            if cols:
-                idx = np.ix_(members, np.unique(cols))
-                belief[idx] = belief[idx].max(axis=0)
-
     def _communicate(self) -> None:
         fleet = self.fleet
         labels = components(fleet.positions(self.t), self.params.planning.comm_range_m)
@@ -345,7 +320,7 @@ class _Sim:
         prev = self.prev_labels
         joined = [bool(np.any(prev[g] != prev[g[0]])) for g in clusters]
         # Members keep syncing while in range (free: only a belief exchange).
-        self._sync_beliefs(clusters, joined)
+        fleet.sync_beliefs(clusters, joined)
         decisions: list[Replan] = []
         for members, new in zip(clusters, joined, strict=True):
             if not new:

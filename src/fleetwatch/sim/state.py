@@ -10,6 +10,8 @@ positions of the whole fleet at any instant are a few vectorised operations
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import numpy.typing as npt
 
@@ -96,9 +98,16 @@ class FleetState:
         The leg: nodes, arrival times, arcs, and the index of the last reached node.
     true_last, belief
         The true last-visit time per segment, and each drone's belief of it.
+
+    Parameters
+    ----------
+    network, start
+        The road network and the fleet's start.
+    track_scans
+        Remember the scans between belief syncs (for :meth:`sync_beliefs`).
     """
 
-    def __init__(self, network: RoadNetwork, start: FleetStart) -> None:
+    def __init__(self, network: RoadNetwork, start: FleetStart, *, track_scans: bool = False) -> None:
         n = int(start.start_node.shape[0])
         self.network = network
         self.n = n
@@ -119,6 +128,9 @@ class FleetState:
         self.arc_t1 = np.zeros(n)
         self.true_last = np.zeros(network.n_segments)
         self.belief = np.zeros((n, network.n_segments))
+        # (drone, segment) scans since the last belief sync, when beliefs are synced.
+        self.track_scans = track_scans
+        self.scans: list[tuple[int, int]] = []
 
     def _sync_arc(self, k: int) -> None:
         pos = int(self.pos[k])
@@ -205,3 +217,32 @@ class FleetState:
         a, b = xy[self.arc_from], xy[self.arc_to]
         moving = a + f[:, None] * (b - a)
         return np.asarray(np.where(flying[:, None], moving, xy[self.node]), dtype=np.float64)
+
+    def scan(self, k: int, seg: int, t: float) -> None:
+        """Drone ``k`` scans segment ``seg`` at ``t``: the true state and its belief."""
+        self.true_last[seg] = t
+        self.belief[k, seg] = max(self.belief[k, seg], t)
+        if self.track_scans:
+            self.scans.append((k, seg))
+
+    def sync_beliefs(self, clusters: Sequence[IntArray], joined: Sequence[bool]) -> None:
+        """Every cluster adopts the element-wise max of its members' beliefs.
+
+        A cluster that did not gain a member (``joined`` false) was in sync at the
+        previous sync, and beliefs change only by scans since, so only the segments its
+        members scanned can differ: only those columns are merged (same result as the
+        full merge, at a fraction of the cost).
+        """
+        belief = self.belief
+        scanned: dict[int, list[int]] = {}
+        for k, seg in self.scans:
+            scanned.setdefault(k, []).append(seg)
+        self.scans = []
+        for members, new in zip(clusters, joined, strict=True):
+            if new:
+                belief[members] = belief[members].max(axis=0)
+                continue
+            cols = [s for k in members.tolist() for s in scanned.get(k, ())]
+            if cols:
+                idx = np.ix_(members, np.unique(cols))
+                belief[idx] = belief[idx].max(axis=0)
