@@ -6,7 +6,8 @@ planner, each in its own subprocess so that peak memory is that run's alone. Mea
 
 - ``load_s``: reading the network (and, for files, validating it);
 - ``sim_s``: wall time of :func:`fleetwatch.sim.simulate` (shortest-path preparation
-  included, since it happens lazily on first use);
+  included, since it happens lazily on first use); ``sim_cpu_s``: its process CPU
+  time (the fairer figure on a shared machine);
 - ``planner_share``: the planner calls' summed wall time over ``sim_s``;
 - ``calls``, ``cpu_s_per_call``: planner calls and their mean CPU time;
 - ``rss_base_mb``: peak RSS after imports and network load; ``rss_peak_mb``: peak RSS
@@ -58,15 +59,15 @@ params = Parameters(seed=int(seed), network=spec).replace(**{
     "planner.planner": planner, "simulation.strategies": [strategy],
 })
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-t1 = time.perf_counter()
+t1, c1 = time.perf_counter(), time.process_time()
 res = simulate(params, strategy, network=net)
-sim_s = time.perf_counter() - t1
+sim_s, sim_cpu_s = time.perf_counter() - t1, time.process_time() - c1
 peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 m = res.metrics
 planner_wall = float(sum(res.tables["planner_calls"].get("wall_s", [])))
 print(json.dumps({
     "nodes": int(net.n_nodes), "segments": int(net.n_segments),
-    "load_s": load_s, "sim_s": sim_s, "planner_wall_s": planner_wall,
+    "load_s": load_s, "sim_s": sim_s, "sim_cpu_s": sim_cpu_s, "planner_wall_s": planner_wall,
     "planner_share": planner_wall / sim_s if sim_s > 0 else float("nan"),
     "calls": int(m["planner_calls"]), "cpu_s_per_call": float(m["cpu_s_per_call"]),
     "delivered": int(m["parcels_delivered"]), "horizon_s": float(m["horizon_s"]),
@@ -104,9 +105,9 @@ def measure(
 
 
 _HEAD = (
-    "| network | nodes | drones | parcels | strategy | sim (s) | planner share | calls | CPU/call (s) "
-    "| largest cluster | delivered | peak RSS (MB) | RSS after load (MB) | status |\n"
-    "|---|--:|--:|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|---|"
+    "| network | nodes | drones | parcels | strategy | sim (s) | sim CPU (s) | planner share | calls "
+    "| CPU/call (s) | largest cluster | delivered | peak RSS (MB) | RSS after load (MB) | status |\n"
+    "|---|--:|--:|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|---|"
 )
 
 
@@ -116,7 +117,7 @@ def _row(r: dict[str, Any]) -> str:
 
     return (
         f"| {r['network']} | {g('nodes', ',')} | {r['drones']} | {r['parcels']} | {r['strategy']} "
-        f"| {g('sim_s', '.1f')} | {g('planner_share', '.0%')} | {g('calls', ',')} "
+        f"| {g('sim_s', '.1f')} | {g('sim_cpu_s', '.1f')} | {g('planner_share', '.0%')} | {g('calls', ',')} "
         f"| {g('cpu_s_per_call', '.4f')} "
         f"| {g('largest_cluster', 'd')} | {g('delivered', 'd')} | {g('rss_peak_mb', '.0f')} "
         f"| {g('rss_base_mb', '.0f')} | {r['status']} |"

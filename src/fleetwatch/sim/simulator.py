@@ -158,6 +158,8 @@ class _Sim:
         parcels: ParcelState,
         stations: Stations,
         planner: ClusterPlanner,
+        *,
+        strict: bool = False,
     ) -> None:
         self.params = params
         self.strategy = strategy
@@ -170,7 +172,7 @@ class _Sim:
         self.replanner = Replanner(
             params, self.fleet, parcels, stations, self.recorder, planner, self._violation
         )
-        self.strict = False
+        self.strict = strict
         self.t = 0.0
         self.n_delivered = 0
         self.tallies = Tallies(min_battery=float(start.start_battery_pct.min()) if self.fleet.n else 100.0)
@@ -351,16 +353,19 @@ class _Sim:
                 done.append(k)
         return done
 
-    def _finish_legs(self, done: list[int], bar: object) -> None:
+    def _finish_legs(self, done: list[int]) -> int:
+        """Pickups, deliveries and station arrivals of ``done``; returns the deliveries."""
+        delivered = 0
         for k in done:
             mode = int(self.fleet.mode[k])
             if mode == PICKUP:
                 self._pickup(k)
             elif mode == DELIVER:
                 self._deliver(k)
-                bar.update(1)  # type: ignore[attr-defined]
+                delivered += 1
             elif mode == TO_CHARGE:
                 self._start_charge(k)
+        return delivered
 
     def run(self, progress: bool = False) -> StrategyResult:
         """Run to the last delivery (or the horizon cap) and return the result."""
@@ -398,7 +403,7 @@ class _Sim:
             if t < self.t:
                 self._violation(f"time ran backwards from {self.t} to {t}")
             self.t = t
-            self._finish_legs(self._step(t), bar)
+            bar.update(self._finish_legs(self._step(t)))
             while next_order < n_parcels and release[next_order] <= t:
                 self.parcels.status[next_order] = WAITING
                 self._event("order", -1, next_order, int(self.parcels.orders.origin[next_order]))
