@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-__all__ = ["components", "groups", "joined", "new_join_clusters"]
+__all__ = ["clusters_and_joins", "components", "groups", "joined", "new_join_clusters"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -51,15 +51,30 @@ def components(positions: FloatArray, comm_range_m: float) -> IntArray:
 
 def groups(labels: IntArray) -> list[IntArray]:
     """Members of every cluster with at least two drones, by label (members ascending)."""
+    return _split(labels)[0]
+
+
+def _split(labels: IntArray) -> tuple[list[IntArray], IntArray, IntArray]:
+    """The clusters of ≥ 2 drones, their members concatenated, and where each starts."""
     if labels.shape[0] == 0:
-        return []
+        return [], np.empty(0, dtype=np.int64), np.zeros(1, dtype=np.int64)
     counts = np.bincount(labels)
-    big = np.flatnonzero(counts >= 2)
-    if big.shape[0] == 0:
-        return []
     order = np.argsort(labels, kind="stable").astype(np.int64)
-    starts = np.concatenate([[0], np.cumsum(counts)])
-    return [order[starts[c] : starts[c + 1]] for c in big.tolist()]
+    members = order[counts[labels[order]] >= 2]
+    big = counts[counts >= 2]
+    starts = np.concatenate([[0], np.cumsum(big)]).astype(np.int64)
+    return [members[starts[i] : starts[i + 1]] for i in range(big.shape[0])], members, starts
+
+
+def clusters_and_joins(labels: IntArray, prev_labels: IntArray) -> tuple[list[IntArray], list[bool]]:
+    """:func:`groups` and, per cluster, whether it gained a member (:func:`joined`)."""
+    out, members, starts = _split(labels)
+    if not out:
+        return [], []
+    prev = prev_labels[members]
+    cut = starts[:-1]
+    changed = np.minimum.reduceat(prev, cut) != np.maximum.reduceat(prev, cut)
+    return out, changed.tolist()
 
 
 def new_join_clusters(labels: IntArray, prev_labels: IntArray) -> list[IntArray]:

@@ -32,7 +32,7 @@ from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
 from fleetwatch.planner.result import PlannerOptions
 from fleetwatch.planner.validate import BUDGET_TOL_S
-from fleetwatch.sim.clusters import components, groups
+from fleetwatch.sim.clusters import clusters_and_joins, components
 from fleetwatch.sim.demand import make_orders
 from fleetwatch.sim.dispatch import assign
 from fleetwatch.sim.fleet import FleetStart, charging_stations, flight_pct, flight_pct_per_m, initial_fleet
@@ -317,10 +317,8 @@ class _Sim:
     def _communicate(self) -> None:
         fleet = self.fleet
         labels = components(fleet.positions(self.t), self.params.planning.comm_range_m)
-        clusters = groups(labels)
         # A cluster triggers when two of its members were apart at the previous tick.
-        prev = self.prev_labels
-        joined = [bool(np.any(prev[g] != prev[g[0]])) for g in clusters]
+        clusters, joined = clusters_and_joins(labels, self.prev_labels)
         # Members keep syncing while in range (free: only a belief exchange).
         fleet.sync_beliefs(clusters, joined)
         decisions: list[Replan] = []
