@@ -20,20 +20,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from fleetwatch.information import InformationModel
-from fleetwatch.network import RoadNetwork
+from fleetwatch.information import InformationModel, information_for
+from fleetwatch.network import RoadNetwork, load_network
 from fleetwatch.params import STRATEGIES, Parameters
 from fleetwatch.planner import PlannerOptions
 from fleetwatch.runfolder.recompute import RECOMPUTED_KEYS, recompute_metrics
-from fleetwatch.runfolder.table import format_markdown, format_text
+from fleetwatch.runfolder.table import format_text
 from fleetwatch.runfolder.write import write_run, write_strategy
-from fleetwatch.sim.simulator import (
-    SimulationInvariantError,
-    StrategyResult,
-    build_information,
-    load_run_network,
-    simulate,
-)
+from fleetwatch.sim.simulator import SimulationInvariantError, StrategyResult, simulate
 from fleetwatch.sim.strategies import check_strategy
 
 __all__ = [
@@ -42,7 +36,6 @@ __all__ = [
     "RunResult",
     "SimulationInvariantError",
     "StrategyResult",
-    "build_information",
     "recompute_metrics",
     "run",
     "simulate",
@@ -78,11 +71,6 @@ class RunResult:
     def table(self) -> str:
         """Table I (and the run facts) as plain text."""
         return format_text(self.metrics)
-
-    @property
-    def markdown(self) -> str:
-        """Table I (and the run facts) as Markdown."""
-        return format_markdown(self.metrics)
 
 
 def run(
@@ -122,8 +110,8 @@ def run(
     if names != list(params.simulation.strategies):
         # The saved config says which strategies the folder holds.
         params = params.replace(**{"simulation.strategies": names})
-    net = network if network is not None else load_run_network(params.network)
-    inf = info if info is not None else build_information(net, params)
+    net = network if network is not None else load_network(params.network)
+    inf = info if info is not None else information_for(net, params)
     out = RunResult(params=params)
     for s in names:
         out.results[s] = simulate(
