@@ -1,4 +1,4 @@
-"""The outcome of one strategy's run: its tables, its tallies and its metrics (Table I)."""
+"""The outcome of one strategy's run: its tables and its metrics (Table I)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy.typing as npt
 
 from fleetwatch.sim.state import DELIVERED, ParcelState
 
-__all__ = ["StrategyResult", "Tallies", "parcel_outcomes"]
+__all__ = ["StrategyResult", "parcel_outcomes"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -40,17 +40,6 @@ class StrategyResult:
     metrics: dict[str, Any]
     tables: dict[str, dict[str, list[Any]]]
     stations: IntArray
-    violations: list[str] = field(default_factory=list)
-
-
-@dataclass
-class Tallies:
-    """Running figures of a run that its logs do not hold."""
-
-    total_gain: float = 0.0
-    min_battery: float = 100.0
-    largest_cluster: int = 1
-    budget_overruns: int = 0
     violations: list[str] = field(default_factory=list)
 
 

@@ -39,7 +39,7 @@ from fleetwatch.sim.fleet import FleetStart, charging_stations, flight_pct, flig
 from fleetwatch.sim.parallel import ClusterPlanner
 from fleetwatch.sim.recorder import Recorder
 from fleetwatch.sim.replan import Replanner
-from fleetwatch.sim.result import StrategyResult, Tallies, parcel_outcomes
+from fleetwatch.sim.result import StrategyResult, parcel_outcomes
 from fleetwatch.sim.state import (
     ASSIGNED,
     CHARGING,
@@ -163,7 +163,7 @@ class _Sim:
         self.strict = strict
         self.t = 0.0
         self.n_delivered = 0
-        self.tallies = Tallies(min_battery=float(start.start_battery_pct.min()) if self.fleet.n else 100.0)
+        self.violations: list[str] = []
         self.prev_labels = np.arange(self.fleet.n, dtype=np.int64)
 
     @property
@@ -174,7 +174,7 @@ class _Sim:
     def _violation(self, what: str) -> None:
         if self.strict:
             raise SimulationInvariantError(f"{self.strategy.name} t={self.t:.3f}: {what}")
-        self.tallies.violations.append(what)
+        self.violations.append(what)
 
     def _event(self, kind: str, drone: int = -1, parcel: int = -1, node: int = -1, cluster: str = "") -> None:
         self.recorder.event(self.t, kind, drone, parcel, node, cluster)
@@ -196,15 +196,13 @@ class _Sim:
 
     def _arrive(self, k: int) -> bool:
         """Finish drone ``k``'s current arc at ``self.t`` (scan it); True when its leg is done."""
-        fleet, tallies = self.fleet, self.tallies
+        fleet = self.fleet
         from_node, arc, t0, t1 = fleet.finish_arc(k)
         seg = arc // 2
         fleet.battery[k] -= flight_pct(t1 - t0, self.params.fleet)
         gain = float(self.info.reward_at(seg, t1, fleet.true_last))
         fleet.scan(k, seg, t1)
-        tallies.total_gain += gain
         b = float(fleet.battery[k])
-        tallies.min_battery = min(tallies.min_battery, b)
         if b < -1e-9:
             self._violation(f"drone {k}: battery {b:.4f} % below 0")
         # The parcel is the assigned one on pickup and delivery legs, -1 on the way to a charger.
@@ -239,7 +237,6 @@ class _Sim:
         if decision is None:
             self._fly(k, 0, self.network.shortest_paths.path(node, int(parcels.orders.destination[p])))
             return
-        self.tallies.largest_cluster = max(self.tallies.largest_cluster, len(decision.members))
         self._replan(decision, k, p, node)
 
     def _deliver(self, k: int) -> None:
@@ -251,7 +248,6 @@ class _Sim:
         parcels.delivered_s[p] = self.t
         flown = self.t - parcels.pickup_s[p]
         if flown > parcels.budget_s[p] + BUDGET_TOL_S:
-            self.tallies.budget_overruns += 1
             self._violation(f"parcel {p}: delivery took {flown:.3f} s, over its detour budget")
         self._event("delivery", k, p, int(fleet.node[k]))
         self.n_delivered += 1
@@ -315,7 +311,6 @@ class _Sim:
                 continue
             ids = [int(i) for i in members]
             self._event("merge", -1, -1, -1, ";".join(map(str, ids)))
-            self.tallies.largest_cluster = max(self.tallies.largest_cluster, len(ids))
             decision = self.strategy.at_merge(ids, [k for k in ids if fleet.mode[k] == DELIVER])
             if decision is not None:
                 decisions.append(decision)
@@ -402,7 +397,7 @@ class _Sim:
         return self._result(capped, time.perf_counter() - wall0)
 
     def _result(self, capped: bool, wall_s: float) -> StrategyResult:
-        if not capped and np.any(self.parcels.status != DELIVERED) and not self.tallies.violations:
+        if not capped and np.any(self.parcels.status != DELIVERED) and not self.violations:
             self._violation("run ended with parcels not delivered")
         outcomes = parcel_outcomes(self.parcels, self.params.fleet.speed_mps)
         tables = self.recorder.all_tables(self.parcels.orders, self.start, outcomes)
@@ -411,10 +406,10 @@ class _Sim:
             network=self.network,
             params=self.params,
             wall_s=wall_s,
-            violations=self.tallies.violations,
+            violations=self.violations,
             end_s=self.t,
             capped=capped,
         )
         return StrategyResult(
-            self.strategy.name, metrics, tables, self.stations.nodes.copy(), self.tallies.violations
+            self.strategy.name, metrics, tables, self.stations.nodes.copy(), self.violations
         )
