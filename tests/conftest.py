@@ -2,11 +2,35 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 from fleetwatch.network import RoadNetwork
+
+# ---- hypothesis profiles (shared by every property test) -------------------------
+# ci: a fixed, reproducible set of examples (derandomize) and no per-example deadline
+# (the machine is shared); soak: a long random search, run by hand. Pick one with
+# HYPOTHESIS_PROFILE=ci|soak (default ci).
+settings.register_profile(
+    "ci",
+    max_examples=100,
+    deadline=None,
+    derandomize=True,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "soak",
+    max_examples=2000,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+# ---- end of hypothesis profiles ----------------------------------------------------
 
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
