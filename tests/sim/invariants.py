@@ -11,6 +11,7 @@ itself by being checked with the same code.
 
 from __future__ import annotations
 
+import itertools
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -107,7 +108,7 @@ def check_routes(
     graph: Graph,
     speed_mps: float,
     drones: Sequence[Mapping[str, Any]],
-    routes: Sequence[Sequence[int]],
+    routes: Sequence[npt.ArrayLike],
 ) -> list[str]:
     """Problems of one planner call's routes (empty when valid).
 
@@ -130,7 +131,7 @@ def check_routes(
     if len(routes) != len(drones):
         return [f"{len(routes)} routes for {len(drones)} drones"]
     for k, (d, r) in enumerate(zip(drones, routes, strict=True)):
-        route = [int(v) for v in r]
+        route = [int(v) for v in np.asarray(r).ravel()]
         o, dest, budget = int(d["origin"]), int(d["destination"]), float(d["budget_s"])
         if not route or route[0] != o or route[-1] != dest:
             rep.fail(f"drone {k}: route {route[:3]}…{route[-3:]} is not {o} → {dest}")
@@ -138,7 +139,7 @@ def check_routes(
         if len(set(route)) != len(route):
             rep.fail(f"drone {k}: route visits a node twice")
         try:
-            metres = sum(graph.length(a, b) for a, b in zip(route[:-1], route[1:], strict=True))
+            metres = sum(graph.length(a, b) for a, b in itertools.pairwise(route))
         except KeyError as exc:
             rep.fail(f"drone {k}: route uses a missing arc {exc.args[0]}")
             continue
@@ -233,9 +234,12 @@ def _check_trajectory(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Rep
             continue
         if int(tr["from_node"][rows[0]]) != start[k]:
             rep.fail(f"drone {k}: first arc leaves {tr['from_node'][rows[0]]}, not its start {start[k]}")
-        for i, j in zip(rows[:-1], rows[1:], strict=True):
+        for i, j in itertools.pairwise(rows):
             if int(tr["to_node"][i]) != int(tr["from_node"][j]):
-                rep.fail(f"drone {k}: rows {i} and {j} are not contiguous ({tr['to_node'][i]} ≠ {tr['from_node'][j]})")
+                rep.fail(
+                    f"drone {k}: rows {i} and {j} are not contiguous "
+                    f"({tr['to_node'][i]} ≠ {tr['from_node'][j]})"
+                )
             if float(tr["t_end_s"][i]) > float(tr["t_start_s"][j]) + TIME_TOL_S:
                 rep.fail(f"drone {k}: rows {i} and {j} overlap in time")
         _check_battery(k, rows, tr, battery0[k], charges.get(k, []), f, rep)
@@ -276,7 +280,9 @@ def _check_battery(
                 if c + 1 < len(charges):
                     want = 60.0 * max(0.0, 100.0 - b) / f.charging_pct_per_min
                     if not _close(charges[c + 1][0] - t_c, want):
-                        rep.fail(f"drone {k}: charge from {b:.4f} % took {charges[c + 1][0] - t_c} s, not {want}")
+                        rep.fail(
+                            f"drone {k}: charge from {b:.4f} % took {charges[c + 1][0] - t_c} s, not {want}"
+                        )
             else:
                 b = 100.0
             c += 1
@@ -310,7 +316,7 @@ def _check_legs(k: int, rows: list[int], tr: Mapping[str, list[Any]], f: Facts, 
     """No hovering inside a leg; pickup and charger legs fly shortest paths to the right end."""
     g = f.graph
     for leg in _legs(rows, tr):
-        for i, j in zip(leg[:-1], leg[1:], strict=True):
+        for i, j in itertools.pairwise(leg):
             if not _close(float(tr["t_end_s"][i]), float(tr["t_start_s"][j])):
                 rep.fail(f"drone {k}: hovers between rows {i} and {j} of one {tr['leg'][i]} leg")
         kind = tr["leg"][leg[0]]
@@ -346,14 +352,16 @@ def _node_at(k: int, t: float, rows: list[int], tr: Mapping[str, list[Any]], sta
 def _check_events(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) -> None:
     ev, pa, tr = cols["events"], cols["parcels"], cols["trajectory"]
     times = [float(t) for t in ev["time_s"]]
-    if any(b < a - TIME_TOL_S for a, b in zip(times[:-1], times[1:], strict=True)):
+    if any(b < a - TIME_TOL_S for a, b in itertools.pairwise(times)):
         rep.fail("events: time runs backwards")
     by_parcel: dict[int, dict[str, list[tuple[float, int, int]]]] = defaultdict(lambda: defaultdict(list))
     for t, k, kind, p, node in zip(times, ev["drone"], ev["kind"], ev["parcel"], ev["node"], strict=True):
         if kind in ("order", "pickup", "delivery"):
             by_parcel[int(p)][kind].append((t, int(k), int(node)))
     rows = _rows_by_drone(tr)
-    start = {int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)}
+    start = {
+        int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)
+    }
     carrying: dict[int, list[tuple[float, float]]] = defaultdict(list)
     n_parcels = len(pa["parcel"])
     if set(by_parcel) - set(range(n_parcels)):
@@ -400,7 +408,7 @@ def _check_events(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report)
         carrying[k_p].append((t_p, t_d))
     for k, spans in carrying.items():
         spans.sort()
-        for (_, d0), (p1, _) in zip(spans[:-1], spans[1:], strict=True):
+        for (_, d0), (p1, _) in itertools.pairwise(spans):
             if p1 < d0 - TIME_TOL_S:
                 rep.fail(f"drone {k}: carries two parcels at once ({p1} s < {d0} s)")
 
@@ -415,21 +423,37 @@ _TRIGGERS = {
 
 
 def _check_plans(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) -> None:
-    calls, plans, tr, pa, ev = cols["planner_calls"], cols["plans"], cols["trajectory"], cols["parcels"], cols["events"]
+    calls, plans, tr, pa, ev = (
+        cols["planner_calls"],
+        cols["plans"],
+        cols["trajectory"],
+        cols["parcels"],
+        cols["events"],
+    )
     g = f.graph
     if set(calls["trigger"]) - _TRIGGERS[f.strategy]:
         rep.fail(f"{f.strategy}: planner calls triggered by {sorted(set(calls['trigger']))}")
     if list(calls["call_id"]) != list(range(len(calls["call_id"]))):
         rep.fail("planner_calls: call_id is not the row number")
     rows = _rows_by_drone(tr)
-    start = {int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)}
+    start = {
+        int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)
+    }
     routes: dict[tuple[int, int, str], list[tuple[int, int, float]]] = defaultdict(list)
     for c, k, kind, seq, node, t in zip(
-        plans["call_id"], plans["drone"], plans["kind"], plans["seq"], plans["node"], plans["t_s"], strict=True
+        plans["call_id"],
+        plans["drone"],
+        plans["kind"],
+        plans["seq"],
+        plans["node"],
+        plans["t_s"],
+        strict=True,
     ):
         routes[(int(c), int(k), kind)].append((int(seq), int(node), float(t)))
     pickups = {
-        (int(k), float(t)) for k, kind, t in zip(ev["drone"], ev["kind"], ev["time_s"], strict=True) if kind == "pickup"
+        (int(k), float(t))
+        for k, kind, t in zip(ev["drone"], ev["kind"], ev["time_s"], strict=True)
+        if kind == "pickup"
     }
     flown_plans: dict[int, list[tuple[int, list[int], list[float]]]] = defaultdict(list)
     for c, t_call, trigger, members, kk in zip(
@@ -457,11 +481,16 @@ def _check_plans(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) 
                     continue
                 nodes, ts = [v for _, v, _ in r], [t for _, _, t in r]
                 if nodes[0] != origin or not _close(ts[0], t0):
-                    rep.fail(f"call {c}, drone {k}: {kind} route starts at {nodes[0]} at {ts[0]} s, the drone is at {origin} at {t0} s")
+                    rep.fail(
+                        f"call {c}, drone {k}: {kind} route starts at {nodes[0]} at {ts[0]} s, "
+                        f"the drone is at {origin} at {t0} s"
+                    )
                 if nodes[-1] != dest:
-                    rep.fail(f"call {c}, drone {k}: {kind} route ends at {nodes[-1]}, parcel {p} goes to {dest}")
+                    rep.fail(
+                        f"call {c}, drone {k}: {kind} route ends at {nodes[-1]}, parcel {p} goes to {dest}"
+                    )
                 try:
-                    legs = [g.length(a, b) / f.speed_mps for a, b in zip(nodes[:-1], nodes[1:], strict=True)]
+                    legs = [g.length(a, b) / f.speed_mps for a, b in itertools.pairwise(nodes)]
                 except KeyError as exc:
                     rep.fail(f"call {c}, drone {k}: {kind} route uses a missing arc {exc.args[0]}")
                     continue
@@ -482,7 +511,9 @@ def _parcel_at(k: int, t: float, pa: Mapping[str, list[Any]]) -> int | None:
     return None
 
 
-def _plan_origin(k: int, t: float, rows: list[int], tr: Mapping[str, list[Any]], start: int) -> tuple[int, float]:
+def _plan_origin(
+    k: int, t: float, rows: list[int], tr: Mapping[str, list[Any]], start: int
+) -> tuple[int, float]:
     """Where a plan made at ``t`` must start: the drone's node, or the end of the arc it
     flies (exact comparisons, as in :func:`_node_at`)."""
     node = start
@@ -523,10 +554,15 @@ def _check_flown_plans(
             if last and len(mine) != len(nodes) - 1:
                 rep.fail(f"call {c}, drone {k}: flew {len(mine)} arcs of its last plan's {len(nodes) - 1}")
             for m, i in enumerate(mine):
-                if m + 1 >= len(nodes) or (int(tr["from_node"][i]), int(tr["to_node"][i])) != (nodes[m], nodes[m + 1]):
+                if m + 1 >= len(nodes) or (int(tr["from_node"][i]), int(tr["to_node"][i])) != (
+                    nodes[m],
+                    nodes[m + 1],
+                ):
                     rep.fail(f"call {c}, drone {k}: row {i} leaves the planned route")
                     break
-                if not (_close(float(tr["t_start_s"][i]), ts[m]) and _close(float(tr["t_end_s"][i]), ts[m + 1])):
+                if not (
+                    _close(float(tr["t_start_s"][i]), ts[m]) and _close(float(tr["t_end_s"][i]), ts[m + 1])
+                ):
                     rep.fail(f"call {c}, drone {k}: row {i} is not flown at the planned times")
                     break
 
@@ -552,7 +588,9 @@ def _check_metrics(
         rep.fail(f"coverage_pct {m['coverage_pct']} ≠ 100·{scanned}/{n_seg}")
     delivered = [float(t) for t in pa["delivered_s"] if np.isfinite(float(t))]
     if int(m["parcels_delivered"]) != len(delivered) or len(delivered) != len(pa["parcel"]):
-        rep.fail(f"parcels_delivered {m['parcels_delivered']}: {len(delivered)} of {len(pa['parcel'])} delivered")
+        rep.fail(
+            f"parcels_delivered {m['parcels_delivered']}: {len(delivered)} of {len(pa['parcel'])} delivered"
+        )
     if m["horizon_cap_hit"]:
         rep.fail("the run hit the horizon cap")
     t_end = max(delivered, default=0.0)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
-from hypothesis import example, given
+from hypothesis import event, example, given
 from hypothesis import strategies as st
 from scipy import sparse
 from scipy.sparse import csgraph
@@ -139,7 +139,7 @@ def _floats(lo: float, hi: float) -> st.SearchStrategy[float]:
 @st.composite
 def cases(draw: st.DrawFn) -> Case:
     """A random small scenario (3–7 × 3–7 grid, 1–6 drones, 1–12 parcels)."""
-    min_trip = draw(_floats(1.0, 600.0))
+    min_trip = draw(_floats(1.0, 1200.0))
     return Case(
         rows=draw(st.integers(3, 7)),
         cols=draw(st.integers(3, 7)),
@@ -149,7 +149,7 @@ def cases(draw: st.DrawFn) -> Case:
         net_seed=draw(st.integers(0, 2**16)),
         n_drones=draw(st.integers(1, 6)),
         n_parcels=draw(st.integers(1, 12)),
-        alpha=draw(st.one_of(st.just(0.0), _floats(0.0, 1.0))),
+        alpha=draw(st.one_of(st.sampled_from([0.0, 1.0]), _floats(0.0, 1.0))),
         energy_frac=draw(_floats(0.05, 0.98)),
         battery_lo_frac=draw(_floats(0.0, 1.0)),
         battery_hi_frac=draw(_floats(0.0, 1.0)),
@@ -157,14 +157,15 @@ def cases(draw: st.DrawFn) -> Case:
         comm_range_m=draw(st.sampled_from([0.0, 100.0, 300.0, 1000.0])),
         seed=draw(st.integers(0, 2**16)),
         planner=draw(st.sampled_from(["fast"] * 5 + ["shortest"])),
-        order_rate=draw(st.sampled_from([0.01, 0.1, 0.8, 5.0])),
+        # Slow orders and slow charging make long runs: a comm tick a second is the cost.
+        order_rate=draw(st.sampled_from([0.03, 0.2, 0.8, 5.0])),
         demand_model=draw(st.sampled_from(["zones", "dispersed"])),
         min_trip_m=min_trip,
         max_trip_m=min_trip + draw(_floats(0.0, 1500.0)),
         beta=draw(st.sampled_from(["uniform", "random"])),
         saturation_s=draw(st.sampled_from([30.0, 300.0, 1800.0])),
         speed_mps=draw(_floats(4.0, 15.0)),
-        charging_pct_per_min=draw(_floats(1.0, 10.0)),
+        charging_pct_per_min=draw(_floats(3.0, 10.0)),
         n_stations=draw(st.integers(1, 3)),
         chunk_size=draw(st.integers(1, 3)),
         dispatch=draw(st.sampled_from(["closest", "closest", "fifo"])),
@@ -194,6 +195,12 @@ def run_and_check(case: Case, strategy: str) -> None:
         rate=np.asarray(info.beta * info.length_m, dtype=np.float64),
         r_max=np.asarray(info.r_max, dtype=np.float64),
     )
+    kinds = set(res.tables["events"]["kind"])
+    # What the examples exercised (pytest --hypothesis-show-statistics).
+    event("charges" if "charge_start" in kinds else "no charge")
+    event("merges" if "merge" in kinds else "no merge")
+    event(f"largest cluster {res.metrics['largest_cluster']}")
+    event("detours" if res.metrics["delivery_delay_pct"] > 1e-9 else "no detour")
     problems = check_run(res.tables, res.metrics, facts)
     assert res.violations == [], res.violations
     assert problems == [], "\n".join(problems)
