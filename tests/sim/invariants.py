@@ -85,6 +85,7 @@ class Facts:
     consumption_pct_per_min: float
     charging_pct_per_min: float
     chunk_size: int
+    comm_range_m: float
     stations: frozenset[int]
     rate: FloatArray  # β ω per segment (units per second)
     r_max: FloatArray
@@ -181,6 +182,7 @@ def check_run(
     _check_trajectory(cols, facts, rep)
     _check_events(cols, facts, rep)
     _check_plans(cols, facts, rep)
+    _check_merges(cols, facts, rep)
     _check_metrics(cols, metrics, facts, rep)
     return rep.problems
 
@@ -565,6 +567,54 @@ def _check_flown_plans(
                 ):
                     rep.fail(f"call {c}, drone {k}: row {i} is not flown at the planned times")
                     break
+
+
+# ---------------------------------------------------------------------- merges
+def _position(
+    t: float, rows: list[int], tr: Mapping[str, list[Any]], xy: FloatArray, start: int
+) -> FloatArray:
+    """Drone position at ``t``: linear along the arc it flies, else its node."""
+    node = start
+    for i in rows:
+        t0, t1 = float(tr["t_start_s"][i]), float(tr["t_end_s"][i])
+        if t1 <= t:
+            node = int(tr["to_node"][i])
+        elif t0 < t:
+            a, b = xy[int(tr["from_node"][i])], xy[int(tr["to_node"][i])]
+            return np.asarray(a + (t - t0) / (t1 - t0) * (b - a), dtype=np.float64)
+        else:
+            break
+    return np.asarray(xy[node], dtype=np.float64)
+
+
+def _check_merges(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) -> None:
+    """Every merge is a whole connected component of the R_c graph at its time."""
+    ev, tr = cols["events"], cols["trajectory"]
+    merges = [
+        (float(t), str(c))
+        for t, kind, c in zip(ev["time_s"], ev["kind"], ev["cluster"], strict=True)
+        if kind == "merge"
+    ]
+    if merges and f.strategy != "decentralized":
+        rep.fail(f"{f.strategy}: {len(merges)} merge events")
+    rows = _rows_by_drone(tr)
+    drones = [int(k) for k in cols["drones"]["drone"]]
+    start = {
+        int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)
+    }
+    for t, cluster in merges:
+        ids = sorted(int(x) for x in cluster.split(";") if x != "")
+        pos = np.vstack([_position(t, rows.get(k, []), tr, f.graph.xy, start[k]) for k in drones])
+        d = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1))
+        off = ~np.eye(len(drones), dtype=bool)
+        if np.any(np.abs(d[off] - f.comm_range_m) < 1e-6):
+            continue  # a pair exactly at the range: either answer is right
+        _, labels = csgraph.connected_components(sparse.csr_matrix(d <= f.comm_range_m), directed=False)
+        idx = [drones.index(k) for k in ids]
+        comp = {int(labels[i]) for i in idx}
+        whole = sorted(drones[i] for i in range(len(drones)) if labels[i] in comp)
+        if len(ids) < 2 or len(comp) != 1 or whole != ids:
+            rep.fail(f"merge at {t} s of {ids}: the R_c component there is {whole}")
 
 
 # ---------------------------------------------------------------------- metrics

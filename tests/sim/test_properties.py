@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 import pytest
 from hypothesis import event, example, given
 from hypothesis import strategies as st
@@ -19,6 +20,7 @@ from scipy import sparse
 from scipy.sparse import csgraph
 
 from fleetwatch import Parameters
+from fleetwatch.information import InformationModel
 from fleetwatch.network import RoadNetwork
 from fleetwatch.sim import build_information, simulate
 from tests.sim.invariants import Facts, Graph, check_run
@@ -172,13 +174,11 @@ def cases(draw: st.DrawFn) -> Case:
     )
 
 
-def run_and_check(case: Case, strategy: str) -> None:
-    """Simulate ``case`` under ``strategy`` and assert the independent checker finds nothing."""
-    net = build_network(case)
-    params = build_params(case, net)
-    info = build_information(net, params)
-    res = simulate(params, strategy, network=net, info=info, strict=False)
-    facts = Facts(
+def facts_for(
+    net: RoadNetwork, params: Parameters, info: InformationModel, strategy: str, stations: npt.ArrayLike
+) -> Facts:
+    """What the checker needs besides the logs: raw network arrays and parameters."""
+    return Facts(
         graph=Graph(
             xy=np.asarray(net.xy, dtype=np.float64),
             seg_u=np.asarray(net.seg_u, dtype=np.int64),
@@ -191,10 +191,20 @@ def run_and_check(case: Case, strategy: str) -> None:
         consumption_pct_per_min=params.fleet.consumption_pct_per_min,
         charging_pct_per_min=params.fleet.charging_pct_per_min,
         chunk_size=params.simulation.chunk_size,
-        stations=frozenset(int(s) for s in res.stations),
+        comm_range_m=params.planning.comm_range_m,
+        stations=frozenset(int(v) for v in np.asarray(stations).ravel()),
         rate=np.asarray(info.beta * info.length_m, dtype=np.float64),
         r_max=np.asarray(info.r_max, dtype=np.float64),
     )
+
+
+def run_and_check(case: Case, strategy: str) -> None:
+    """Simulate ``case`` under ``strategy`` and assert the independent checker finds nothing."""
+    net = build_network(case)
+    params = build_params(case, net)
+    info = build_information(net, params)
+    res = simulate(params, strategy, network=net, info=info, strict=False)
+    facts = facts_for(net, params, info, strategy, res.stations)
     kinds = set(res.tables["events"]["kind"])
     # What the examples exercised (pytest --hypothesis-show-statistics).
     event("charges" if "charge_start" in kinds else "no charge")
@@ -266,24 +276,13 @@ def test_centralized_strategy_invariants(case: Case) -> None:
 
 
 def test_checker_catches_a_tampered_log() -> None:
-    """The checker is not vacuous: a moved trajectory row, a lost delivery and a
-    changed metric in a real run's logs are each reported."""
+    """The checker is not vacuous: a moved trajectory row, a lost delivery, a negative
+    battery, a changed metric and a merge missing a member are each reported."""
     net = build_network(BASE)
     params = build_params(BASE, net)
     info = build_information(net, params)
     res = simulate(params, "decentralized", network=net, info=info)
-    facts = Facts(
-        graph=Graph(net.xy, net.seg_u, net.seg_v, net.seg_length_m),
-        strategy="decentralized",
-        speed_mps=params.fleet.speed_mps,
-        alpha=params.planning.detour_alpha,
-        consumption_pct_per_min=params.fleet.consumption_pct_per_min,
-        charging_pct_per_min=params.fleet.charging_pct_per_min,
-        chunk_size=params.simulation.chunk_size,
-        stations=frozenset(int(s) for s in res.stations),
-        rate=info.beta * info.length_m,
-        r_max=info.r_max,
-    )
+    facts = facts_for(net, params, info, "decentralized", res.stations)
     assert check_run(res.tables, res.metrics, facts) == []
 
     def tampered(table: str, column: str, row: int, value: object) -> list[str]:
@@ -296,6 +295,9 @@ def test_checker_catches_a_tampered_log() -> None:
     assert tampered("events", "kind", delivery, "merge")
     assert tampered("trajectory", "battery_pct", 3, -0.5)
     assert check_run(res.tables, {**res.metrics, "coverage_pct": 1.0}, facts)
+    merge = res.tables["events"]["kind"].index("merge")
+    members = res.tables["events"]["cluster"][merge].split(";")
+    assert tampered("events", "cluster", merge, ";".join(members[:-1]))
 
 
 @pytest.mark.xfail(
