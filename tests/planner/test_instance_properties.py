@@ -275,6 +275,11 @@ MUST_REFUSE = [
     _bug("speed_mps", INF, f"an infinite speed: {BUG_ACCEPTS}"),
     _bug("network.xy.0", [NAN, 0.0], f"a NaN node coordinate: {BUG_ACCEPTS}"),
     _bug("network.node_ids", [1], f"one node id for 12 nodes: {BUG_ACCEPTS}"),
+    _bug(
+        "network.segments.1",
+        [0, 1, 50.0],
+        f"a second segment between nodes 0 and 1: {BUG_ACCEPTS}",
+    ),
 ]
 
 
@@ -335,6 +340,13 @@ def _known_bug(d: Any) -> str | None:
         ends = [x for s in net["segments"] if isinstance(s, list) for x in s[:2]]
         if any(x is None or (isinstance(x, int | float) and not abs(x) < 2**62) for x in ends):
             return "null node"
+        pairs = [
+            tuple(sorted((s[0], s[1])))
+            for s in net["segments"]
+            if isinstance(s, list) and len(s) == 3 and all(isinstance(x, int | float) for x in s[:2])
+        ]
+        if len(set(pairs)) != len(pairs):
+            return "duplicate segment"
     t_now = d.get("t_now_s")
     if isinstance(t_now, float) and math.isnan(t_now):
         return "nan time"

@@ -317,7 +317,8 @@ def _legs(rows: list[int], tr: Mapping[str, list[Any]]) -> list[list[int]]:
 def _check_legs(k: int, rows: list[int], tr: Mapping[str, list[Any]], f: Facts, rep: _Report) -> None:
     """No hovering inside a leg; pickup and charger legs fly shortest paths to the right end."""
     g = f.graph
-    for leg in _legs(rows, tr):
+    legs = _legs(rows, tr)
+    for n_leg, leg in enumerate(legs):
         for i, j in itertools.pairwise(leg):
             if not _close(float(tr["t_end_s"][i]), float(tr["t_start_s"][j])):
                 rep.fail(f"drone {k}: hovers between rows {i} and {j} of one {tr['leg'][i]} leg")
@@ -328,7 +329,8 @@ def _check_legs(k: int, rows: list[int], tr: Mapping[str, list[Any]], f: Facts, 
         metres = sum(g.length(int(tr["from_node"][i]), int(tr["to_node"][i])) for i in leg)
         if kind in ("pickup", "charge") and not _close(metres, float(g.dist_m[a, b])):
             rep.fail(f"drone {k}: {kind} leg {a}→{b} flies {metres} m, shortest is {g.dist_m[a, b]} m")
-        if kind == "charge" and b not in f.stations:
+        # The run ends at the last delivery: a drone's final charger leg may be cut short.
+        if kind == "charge" and b not in f.stations and n_leg + 1 < len(legs):
             rep.fail(f"drone {k}: charger leg ends at {b}, not a station")
 
 

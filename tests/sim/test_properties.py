@@ -10,11 +10,12 @@ recomputes every invariant from the logs alone. Profiles (``ci``, ``soak``) are 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 import pytest
-from hypothesis import event, example, given
+from hypothesis import currently_in_test_context, event, example, given
 from hypothesis import strategies as st
 from scipy import sparse
 from scipy.sparse import csgraph
@@ -206,14 +207,19 @@ def run_and_check(case: Case, strategy: str) -> None:
     res = simulate(params, strategy, network=net, info=info, strict=False)
     facts = facts_for(net, params, info, strategy, res.stations)
     kinds = set(res.tables["events"]["kind"])
-    # What the examples exercised (pytest --hypothesis-show-statistics).
-    event("charges" if "charge_start" in kinds else "no charge")
-    event("merges" if "merge" in kinds else "no merge")
-    event(f"largest cluster {res.metrics['largest_cluster']}")
-    event("detours" if res.metrics["delivery_delay_pct"] > 1e-9 else "no detour")
+    if currently_in_test_context():
+        _note(res.metrics, kinds)
     problems = check_run(res.tables, res.metrics, facts)
     assert res.violations == [], res.violations
     assert problems == [], "\n".join(problems)
+
+
+def _note(metrics: dict[str, Any], kinds: set[str]) -> None:
+    """What the examples exercised (pytest --hypothesis-show-statistics)."""
+    event("charges" if "charge_start" in kinds else "no charge")
+    event("merges" if "merge" in kinds else "no merge")
+    event(f"largest cluster {metrics['largest_cluster']}")
+    event("detours" if metrics["delivery_delay_pct"] > 1e-9 else "no detour")
 
 
 BASE = Case(
@@ -247,8 +253,23 @@ BASE = Case(
 )
 
 
+# Found by the soak run: the run ends at the last delivery while a drone is still on
+# its way to a charger (a checker mistake then, kept as a regression example).
+CUT_CHARGER_LEG = Case(
+    **{
+        **BASE.__dict__,
+        **dict(rows=3, cols=3, pitch_m=80.0, drop_frac=1.0, jitter=0.0, net_seed=3, n_drones=5),
+        **dict(n_parcels=11, alpha=0.0, energy_frac=0.8125, battery_lo_frac=0.25, battery_hi_frac=0.0),
+        **dict(margin_pct=0.0, comm_range_m=0.0, seed=0, order_rate=0.03, demand_model="dispersed"),
+        **dict(min_trip_m=1.0, max_trip_m=80.0, beta="uniform", saturation_s=30.0, speed_mps=4.0),
+        **dict(charging_pct_per_min=3.0, n_stations=1, chunk_size=1, dispatch="fifo"),
+    }
+)
+
+
 @given(case=cases())
 @example(case=BASE)
+@example(case=CUT_CHARGER_LEG)
 def test_shortest_strategy_invariants(case: Case) -> None:
     """shortest: every logged invariant holds and every delivery is a shortest path."""
     run_and_check(case, "shortest")
