@@ -10,19 +10,31 @@ from hypothesis import HealthCheck, settings
 
 from fleetwatch.network import RoadNetwork
 
+# ---- hypothesis profiles (shared by every property test) -------------------------
+# ci: a fixed, reproducible set of examples (derandomize) and no per-example deadline
+# (the machine is shared); soak: a long random search, run by hand. Pick one with
+# HYPOTHESIS_PROFILE=ci|soak (default ci).
+settings.register_profile(
+    "ci",
+    max_examples=100,
+    deadline=None,
+    derandomize=True,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile(
+    "soak",
+    max_examples=2000,
+    deadline=None,
+    print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+# ---- end of hypothesis profiles ----------------------------------------------------
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED_DATA = REPO.parent / "shared" / "data"
 BARCELONA = SHARED_DATA / "barcelona"
-
-# Property tests: a short "ci" profile by default; HYPOTHESIS_PROFILE=soak for a long run.
-# No deadline: example times vary with the load of a shared machine, not with the code.
-settings.register_profile(
-    "ci", max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow], print_blob=True
-)
-settings.register_profile(
-    "soak", max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow], print_blob=True
-)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 def grid_network(rows: int, cols: int, pitch: float = 100.0) -> RoadNetwork:

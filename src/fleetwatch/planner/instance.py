@@ -96,7 +96,7 @@ class PlanningInstance:
         self.last_visit = np.asarray(self.last_visit, dtype=np.float64)
         if self.last_visit.shape != (n_seg,):
             raise PlanningError(
-                f"belief has {self.last_visit.shape[0]} entries but the network has {n_seg} segments"
+                f"belief has shape {self.last_visit.shape} but the network has {n_seg} segments"
             )
         if self.info.n_segments != n_seg:
             raise PlanningError("information model and network disagree on the number of segments")
@@ -174,29 +174,32 @@ class PlanningInstance:
                     "with this version"
                 )
             n = data["network"]
-            segs = np.asarray(n["segments"], dtype=np.float64).reshape(-1, 3)
-            xy = np.asarray(n["xy"], dtype=np.float64).reshape(-1, 2)
+            segs = _finite(n["segments"], "network.segments", where).reshape(-1, 3)
+            xy = _finite(n["xy"], "network.xy", where).reshape(-1, 2)
+            node_ids = np.asarray(n.get("node_ids", list(range(xy.shape[0]))))
+            if node_ids.shape != (xy.shape[0],):
+                raise PlanningError(f"{where}: network.node_ids needs one id per node ({xy.shape[0]})")
             net = RoadNetwork(
                 xy=xy,
-                seg_u=segs[:, 0].astype(np.int64),
-                seg_v=segs[:, 1].astype(np.int64),
+                seg_u=_indices(segs[:, 0], "network.segments (end node)", where),
+                seg_v=_indices(segs[:, 1], "network.segments (end node)", where),
                 seg_length_m=segs[:, 2].copy(),
-                node_ids=np.asarray(n.get("node_ids", list(range(xy.shape[0])))),
+                node_ids=node_ids,
                 name=str(n.get("name", "instance")),
                 crs=n.get("crs"),
             )
             _check_network(net, where)
             s = data["segments"]
             info = InformationModel(
-                beta=np.asarray(s["beta"], dtype=np.float64),
+                beta=_non_negative(s["beta"], "segments.beta", where),
                 length_m=net.seg_length_m.astype(np.float64),
-                r_max=np.asarray(s["r_max"], dtype=np.float64),
+                r_max=_non_negative(s["r_max"], "segments.r_max", where),
             )
             drones = [
                 DroneTask(
-                    drone_id=int(d["drone_id"]),
-                    origin=int(d["origin"]),
-                    destination=int(d["destination"]),
+                    drone_id=int(_indices(d["drone_id"], "drones.drone_id", where, lo=None)),
+                    origin=int(_indices(d["origin"], "drones.origin", where)),
+                    destination=int(_indices(d["destination"], "drones.destination", where)),
                     offset_s=float(d.get("offset_s", 0.0)),
                     budget_s=float(d["budget_s"]),
                 )
@@ -205,20 +208,29 @@ class PlanningInstance:
             for arr, name in ((info.beta, "beta"), (info.r_max, "r_max")):
                 if arr.shape != (net.n_segments,):
                     raise PlanningError(f"{where}: segments.{name} needs one value per segment")
+            t_now = float(data["t_now_s"])
+            if not np.isfinite(t_now):
+                raise PlanningError(f"{where}: t_now_s must be a finite time (s)")
+            speed = float(data.get("speed_mps", 8.0))
+            if not (np.isfinite(speed) and speed > 0):
+                raise PlanningError(f"{where}: speed_mps must be finite and positive, got {speed}")
+            last = _finite(s["last_visit"], "segments.last_visit", where)
+            if last.shape != (net.n_segments,):
+                raise PlanningError(f"{where}: segments.last_visit needs one value per segment")
             return cls(
                 network=net,
                 drones=drones,
-                last_visit=np.asarray(s["last_visit"], dtype=np.float64),
-                t_now_s=float(data["t_now_s"]),
+                last_visit=last,
+                t_now_s=t_now,
                 info=info,
-                speed_mps=float(data.get("speed_mps", 8.0)),
+                speed_mps=speed,
                 meta=dict(data.get("meta", {})),
             )
         except PlanningError:
             raise
         except KeyError as exc:
             raise PlanningError(f"{where}: missing field {exc.args[0]!r}; see docs/planner.md") from None
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError, IndexError) as exc:
             raise PlanningError(f"{where}: malformed value ({exc}); see docs/planner.md") from None
 
     def save(self, path: str | Path) -> None:
@@ -260,6 +272,33 @@ class PlanningInstance:
         return cls.from_json_dict(data, where=str(p))
 
 
+def _finite(values: Any, name: str, where: str) -> npt.NDArray[np.float64]:
+    """``values`` as a float array with every entry finite (a null reads as NaN)."""
+    arr = np.asarray(values, dtype=np.float64)
+    if arr.ndim == 0 or not np.all(np.isfinite(arr)):
+        raise PlanningError(f"{where}: {name} must be a list of finite numbers")
+    return arr
+
+
+def _non_negative(values: Any, name: str, where: str) -> npt.NDArray[np.float64]:
+    """A finite, non-negative float array (β and R^max)."""
+    arr = _finite(values, name, where)
+    if np.any(arr < 0):
+        raise PlanningError(f"{where}: {name} must not be negative")
+    return arr
+
+
+def _indices(values: Any, name: str, where: str, lo: int | None = 0) -> npt.NDArray[np.int64]:
+    """Whole numbers (node indices or ids) as int64; fractions, NaN and huge values refused."""
+    arr = np.asarray(values, dtype=np.float64)
+    big = float(np.iinfo(np.int64).max)
+    if not np.all(np.isfinite(arr)) or np.any(np.abs(arr) >= big) or np.any(arr != np.round(arr)):
+        raise PlanningError(f"{where}: {name} must be whole numbers")
+    if lo is not None and np.any(arr < lo):
+        raise PlanningError(f"{where}: {name} must be ≥ {lo}")
+    return arr.astype(np.int64)
+
+
 def _check_network(net: RoadNetwork, where: str) -> None:
     n = net.n_nodes
     if net.n_segments == 0:
@@ -270,6 +309,9 @@ def _check_network(net: RoadNetwork, where: str) -> None:
         raise PlanningError(f"{where}: a segment is a self-loop")
     if not np.all(np.isfinite(net.seg_length_m)) or np.any(net.seg_length_m <= 0):
         raise PlanningError(f"{where}: segment lengths must be finite and positive")
+    pairs = np.sort(np.stack([net.seg_u, net.seg_v], axis=1), axis=1)
+    if np.unique(pairs, axis=0).shape[0] != pairs.shape[0]:
+        raise PlanningError(f"{where}: two segments join the same two nodes; keep one")
 
 
 def _py(value: Any) -> Any:
