@@ -321,16 +321,10 @@ def test_checker_catches_a_tampered_log() -> None:
     assert tampered("events", "cluster", merge, ";".join(members[:-1]))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason=(
-        "dispersed demand with demand.min_trip_m = 0 draws parcels whose origin is their "
-        "destination; the drone picks one up and is never delivered, so the run idles to "
-        "the horizon cap with 0 invariant violations"
-    ),
-)
-def test_parcel_with_origin_equal_to_destination_is_delivered() -> None:
-    """A zero-length trip (origin = destination) is picked up and delivered at once."""
+def test_dispersed_demand_with_zero_min_trip_has_no_empty_trip() -> None:
+    """Dispersed demand with ``demand.min_trip_m = 0`` never draws a parcel whose origin is
+    its destination (such a parcel was once picked up and never delivered), and the run
+    delivers everything with every invariant intact."""
     case = Case(
         **{
             **BASE.__dict__,

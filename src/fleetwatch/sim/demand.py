@@ -84,7 +84,7 @@ def synthetic_orders(network: RoadNetwork, demand: DemandParams, rng: np.random.
     dest = np.empty(n, dtype=np.int64)
     for p in range(n):
         row = sp.row_m(int(origin[p]))
-        ok = (row >= demand.min_trip_m) & (row <= demand.max_trip_m) & np.isfinite(row)
+        ok = (row >= demand.min_trip_m) & (row <= demand.max_trip_m) & np.isfinite(row) & (row > 0)
         if not ok.any():
             far = np.max(row[np.isfinite(row)])
             ok = np.isfinite(row) & (row >= 0.5 * far) & (row > 0)
