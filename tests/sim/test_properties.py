@@ -14,7 +14,6 @@ from typing import Any
 
 import numpy as np
 import numpy.typing as npt
-import pytest
 from hypothesis import currently_in_test_context, event, example, given
 from hypothesis import strategies as st
 from scipy import sparse
