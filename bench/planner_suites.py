@@ -81,7 +81,9 @@ def _pct(v: float) -> str:
     return "–" if not np.isfinite(v) else f"{100 * v:.2f} %"
 
 
-def _reference(rows: list[dict[str, Any]], manifest: dict[str, dict[str, Any]]) -> dict[str, tuple[float, str]]:
+def _reference(
+    rows: list[dict[str, Any]], manifest: dict[str, dict[str, Any]]
+) -> dict[str, tuple[float, str]]:
     """Per instance file: (reference value, kind) for the gap column."""
     ref: dict[str, tuple[float, str]] = {}
     by_file: dict[str, list[dict[str, Any]]] = {}

@@ -1,0 +1,444 @@
+"""Exact cluster planner: depth-first branch-and-bound with time-exact completion bounds.
+
+:func:`solve_exact` finds routes of maximal cluster reward under the earliest-scan
+rule (each segment earns eq. 1 at the first time any drone of the cluster scans it)
+and proves it: the returned ``best_bound`` is an upper bound on the optimum, and the
+status is ``optimal`` only when ``(bound − objective) / objective ≤ rel_gap``.
+
+Every drone of the instance is in the one search: a drone with no slack simply has
+one feasible route (or a few of equal length); drones that cannot move (at their
+destination, destination unreachable) or whose shortest path exceeds the budget fly
+their shortest path, and their scans enter the cluster's objective as fixed scans
+(a searched drone scanning such a segment earlier changes its reward exactly as the
+evaluator counts it). The objective is therefore the whole cluster's.
+
+Method (details and measurements: ``docs/planner.md``, *The exact planner*):
+
+1. Per drone, ellipse pruning and the completion-bound table ``U[a, m]`` of
+   :mod:`fleetwatch.planner._exact_tables`: the best value a walk can still collect
+   after arc ``a`` with remaining budget in bucket ``m``, exact in time up to one
+   bucket (remaining budget fixes the arrival time), relaxed only in elementarity.
+2. An incumbent from the fast planner (or the shortest paths).
+3. Depth-first search over the joint state of all drones, always extending the drone
+   whose current time is earliest (so scans are met nearly in time order); the exact
+   reward change of every scan is applied against the earliest-scan record. A
+   child's bound is the exact value so far plus each drone's ``U``; children are
+   explored best bound first and pruned when the bound cannot beat the incumbent by
+   more than ``rel_gap``.
+4. At a time or node limit the search stops with its incumbent; the bound is then
+   the largest bound of any unexplored or pruned subtree, so status and gap stay
+   honest.
+
+The returned routes are validated and re-scored by :mod:`fleetwatch.planner.validate`
+(never the search's own sum). Deterministic: no random draw, ties by arc order.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from fleetwatch.planner._exact_tables import PRUNE_TOL_S, DroneGraph, bound_table, drone_graph
+from fleetwatch.planner.instance import PlanningInstance
+from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
+from fleetwatch.planner.validate import evaluate_routes, scan_times, validate_routes
+
+__all__ = ["solve_exact"]
+
+IntArray = npt.NDArray[np.int64]
+_INF = math.inf
+_CHECK_EVERY = 2048
+
+
+class _TimeUp(Exception):
+    """Raised inside the search when a limit is reached."""
+
+
+def _classify(inst: PlanningInstance) -> tuple[list[int], list[str], list[IntArray]]:
+    """Searched drones, per-drone labels ('' = searched) and the shortest paths."""
+    sp = inst.network.shortest_paths
+    searched, labels, base = [], [], []
+    for k, d in enumerate(inst.drones):
+        dist = sp.dist_m(d.origin, d.destination)
+        if d.origin == d.destination:
+            labels.append(RouteStatus.TRIVIAL)
+            base.append(np.array([d.origin], dtype=np.int64))
+        elif not np.isfinite(dist):
+            labels.append(RouteStatus.UNREACHABLE)
+            base.append(np.array([d.origin], dtype=np.int64))
+        else:
+            base.append(sp.path(d.origin, d.destination))
+            if dist / inst.speed_mps > d.budget_s + PRUNE_TOL_S:
+                labels.append(RouteStatus.OVER_BUDGET)
+            else:
+                labels.append("")
+                searched.append(k)
+    return searched, labels, base
+
+
+def _fast_routes(inst: PlanningInstance, searched: list[int], base: list[IntArray]) -> list[IntArray] | None:
+    """The fast planner's routes for the searched drones (fixed drones' scans folded
+    into its belief as future visits), or ``None`` if it fails."""
+    from fleetwatch.planner.fast import solve_fast
+
+    fixed = [k for k in range(len(inst.drones)) if k not in searched]
+    belief = inst.last_visit
+    if fixed:
+        t = scan_times(replace(inst, drones=[inst.drones[k] for k in fixed]), [base[k] for k in fixed])
+        belief = np.where(np.isfinite(t), np.maximum(belief, t), belief)
+    sub = replace(inst, drones=[inst.drones[k] for k in searched], last_visit=belief)
+    try:
+        res = solve_fast(sub, PlannerOptions(planner="fast"))
+    except Exception:  # a failing warm start must not stop the exact search
+        return None
+    out = list(base)
+    for j, k in enumerate(searched):
+        out[k] = np.asarray(res.routes[j], dtype=np.int64)
+    return out
+
+
+class _Search:
+    """The joint depth-first branch-and-bound (module docstring, step 3)."""
+
+    def __init__(
+        self,
+        inst: PlanningInstance,
+        graphs: list[DroneGraph],
+        tables: list[npt.NDArray[np.float64]],
+        deltas: list[float],
+        rec0: list[float],
+        value0: float,
+        rel_gap: float,
+        deadline: float,
+        node_limit: int | None,
+    ) -> None:
+        info = inst.info
+        self.rate = (info.beta * info.length_m).tolist()
+        self.bv = inst.last_visit.tolist()
+        self.rmax = info.r_max.tolist()
+        self.graphs = graphs
+        self.deltas = deltas
+        self.U = [t.tolist() for t in tables]
+        self.n_m = [t.shape[1] for t in tables]
+        self.adj: list[dict[int, list[tuple[int, int, float, int]]]] = []
+        for g in graphs:
+            adj: dict[int, list[tuple[int, int, float, int]]] = {}
+            for b in range(g.arcs.shape[0]):
+                adj.setdefault(int(g.tail[b]), []).append((b, int(g.head[b]), float(g.tau[b]), int(g.seg[b])))
+            self.adj.append(adj)
+        self.rev = [g.rev.tolist() for g in graphs]
+        self.to_d = [g.to_d.tolist() for g in graphs]
+        self.rec = rec0
+        self.value0 = value0
+        self.rel_gap = rel_gap
+        self.deadline = deadline
+        self.node_limit = node_limit
+        self.nodes = 0
+        self.incumbent = -_INF
+        self.inc_paths: list[list[int]] | None = None
+        self.pruned_max = -_INF
+        self.open_max = -_INF
+        self.complete = False
+
+    def _f(self, s: int, t: float) -> float:
+        r = self.rate[s] * (t - self.bv[s])
+        if r <= 0.0:
+            return 0.0
+        m = self.rmax[s]
+        return m if r > m else r
+
+    def _ub(self, j: int, b: int, r: float) -> float:
+        m = int(r / self.deltas[j])
+        n = self.n_m[j]
+        if m >= n:
+            m = n - 1
+        elif m < 0:
+            m = 0
+        return float(self.U[j][b][m])
+
+    def _thr(self) -> float:
+        inc = self.incumbent
+        return inc + max(self.rel_gap * abs(inc), 1e-9)
+
+    def root_bound(self) -> float:
+        """Bound of the empty joint state (every drone at its origin)."""
+        return self.value0 + sum(self._root_rest(j) for j in range(len(self.graphs)))
+
+    def _root_rest(self, j: int) -> float:
+        g = self.graphs[j]
+        best = -_INF
+        for b, h, tau, s in self.adj[j].get(g.origin, []):
+            if tau + self.to_d[j][h] > g.budget + PRUNE_TOL_S:
+                continue
+            ub = 0.0 if h == g.destination else self._ub(j, b, g.budget - tau)
+            best = max(best, self._f(s, g.t0 + tau) + ub)
+        return best
+
+    def run(self, incumbent: float, inc_paths: list[list[int]]) -> None:
+        """Search; sets ``incumbent``, ``inc_paths``, ``pruned_max``, ``open_max``."""
+        self.incumbent, self.inc_paths = incumbent, inc_paths
+        graphs = self.graphs
+        nk = len(graphs)
+        node = [g.origin for g in graphs]
+        arc = [-1] * nk
+        el = [0.0] * nk
+        done = [False] * nk
+        visited = [{g.origin} for g in graphs]
+        paths = [[g.origin] for g in graphs]
+        rest = [self._root_rest(j) for j in range(nk)]
+        state = {"R": self.value0, "rest": sum(rest)}
+        frames: list[list[Any]] = []
+
+        def children(j: int) -> list[tuple[float, int, int, float, int, float, float, float]]:
+            g = graphs[j]
+            out = []
+            i, a, e = node[j], arc[j], el[j]
+            rv = self.rev[j][a] if a >= 0 else -2
+            base = state["R"] + state["rest"] - rest[j]
+            thr = self._thr()
+            vis = visited[j]
+            to_d = self.to_d[j]
+            lim = g.budget + PRUNE_TOL_S
+            for b, h, tau, s in self.adj[j].get(i, ()):
+                if b == rv or h in vis:
+                    continue
+                e2 = e + tau
+                if e2 + to_d[h] > lim:
+                    continue
+                t = g.t0 + e2
+                old = self.rec[s]
+                if t < old:
+                    delta = self._f(s, t) - (self._f(s, old) if old < _INF else 0.0)
+                else:
+                    delta = 0.0
+                ub = 0.0 if h == g.destination else self._ub(j, b, g.budget - e2)
+                if ub == -_INF:
+                    continue
+                bnd = base + delta + ub
+                if bnd <= thr:
+                    if bnd > self.pruned_max:
+                        self.pruned_max = bnd
+                    continue
+                out.append((bnd, b, h, e2, s, t, delta, ub))
+            out.sort(key=lambda c: -c[0])
+            return out
+
+        def pick() -> int:
+            best, bt = -1, _INF
+            for j in range(nk):
+                if not done[j]:
+                    t = graphs[j].t0 + el[j]
+                    if t < bt:
+                        best, bt = j, t
+            return best
+
+        j0 = pick()
+        if j0 < 0:
+            return
+        frames.append([j0, children(j0), 0, None])
+        try:
+            while frames:
+                fr = frames[-1]
+                undo = fr[3]
+                if undo is not None:
+                    # Undo the child applied last in this frame.
+                    j, pn, pa, pe, pr, s, old, pR, prest = undo
+                    visited[j].discard(node[j])
+                    paths[j].pop()
+                    node[j], arc[j], el[j], rest[j] = pn, pa, pe, pr
+                    done[j] = False
+                    self.rec[s] = old
+                    state["R"], state["rest"] = pR, prest
+                    fr[3] = None
+                j, kids, ptr = fr[0], fr[1], fr[2]
+                if ptr >= len(kids):
+                    frames.pop()
+                    continue
+                c = kids[ptr]
+                fr[2] = ptr + 1
+                if c[0] <= self._thr():
+                    # Sorted: every remaining child is pruned too.
+                    self.pruned_max = max(self.pruned_max, c[0])
+                    fr[2] = len(kids)
+                    continue
+                self.nodes += 1
+                if self.nodes % _CHECK_EVERY == 0 and (
+                    time.perf_counter() > self.deadline
+                    or (self.node_limit is not None and self.nodes >= self.node_limit)
+                ):
+                    fr[2] = ptr  # this child stays unexplored
+                    raise _TimeUp
+                bnd, b, h, e2, s, t, delta, ub = c
+                fr[3] = (j, node[j], arc[j], el[j], rest[j], s, self.rec[s], state["R"], state["rest"])
+                if t < self.rec[s]:
+                    self.rec[s] = t
+                state["R"] += delta
+                state["rest"] += ub - rest[j]
+                node[j], arc[j], el[j], rest[j] = h, b, e2, ub
+                visited[j].add(h)
+                paths[j].append(h)
+                if h == graphs[j].destination:
+                    done[j] = True
+                nxt = pick()
+                if nxt < 0:
+                    if state["R"] > self.incumbent:
+                        self.incumbent = state["R"]
+                        self.inc_paths = [list(p) for p in paths]
+                    continue
+                frames.append([nxt, children(nxt), 0, None])
+            self.complete = True
+        except _TimeUp:
+            for fr in frames:
+                if fr[2] < len(fr[1]):
+                    self.open_max = max(self.open_max, fr[1][fr[2]][0])
+            # Restore the record of segments (not needed further, kept consistent).
+            for fr in reversed(frames):
+                if fr[3] is not None:
+                    self.rec[fr[3][5]] = fr[3][6]
+
+
+def solve_exact(
+    instance: PlanningInstance,
+    *,
+    time_limit_s: float = 30.0,
+    rel_gap: float = 1e-4,
+    delta_s: float = 1.0,
+    warm_start: bool = True,
+    node_limit: int | None = None,
+) -> PlanResult:
+    """Plan one cluster exactly (maximal reward under the earliest-scan rule), with proof.
+
+    Parameters
+    ----------
+    instance
+        The whole cluster: every drone is in the one search (see the module
+        docstring for drones without a choice).
+    time_limit_s
+        Wall-clock limit (s); at the limit the incumbent is returned with an honest
+        bound and status ``feasible`` unless the gap is already proven.
+    rel_gap
+        Relative gap at which a subtree is pruned; the status is ``optimal`` only
+        when the proven gap is at most this.
+    delta_s
+        Bucket width of the completion-bound tables (s); capped at the shortest
+        kept arc time. Smaller is tighter and slower to tabulate.
+    warm_start
+        Start from the fast planner's routes (else from the shortest paths).
+    node_limit
+        Optional limit on search nodes (a deterministic work limit).
+
+    Returns
+    -------
+    PlanResult
+        Planner ``exact``; routes valid for every drone (in the instance's order);
+        ``objective`` re-evaluated by the validator; ``best_bound`` an upper bound on
+        the optimum; ``gap``; status ``optimal`` / ``feasible`` (or ``trivial`` etc.
+        when no drone can choose); ``drone_status`` per drone; ``extra`` with the
+        search statistics (``nodes``, ``root_bound``, ``table_s``, ``search_s``).
+    """
+    t_wall, t_cpu = time.perf_counter(), time.process_time()
+    deadline = t_wall + time_limit_s
+    inst = instance
+    if not inst.drones:
+        return PlanResult(routes=[], status=RouteStatus.EMPTY, planner="exact")
+    searched, labels, base = _classify(inst)
+    fixed = [k for k in range(len(inst.drones)) if k not in searched]
+    extra: dict[str, Any] = {"searched_drones": len(searched), "fixed_drones": len(fixed)}
+
+    def finish(routes: list[IntArray], status: str, bound: float | None) -> PlanResult:
+        obj = evaluate_routes(inst, routes)
+        gap = None if bound is None else max(0.0, bound - obj) / max(abs(obj), 1e-9)
+        return PlanResult(
+            routes=routes,
+            status=status,
+            planner="exact",
+            objective=obj,
+            objective_planned=extra.get("search_objective"),
+            best_bound=bound,
+            gap=gap,
+            wall_s=time.perf_counter() - t_wall,
+            cpu_s=time.process_time() - t_cpu,
+            drone_status=[lab or status for lab in labels],
+            extra=extra,
+        )
+
+    if not searched:
+        obj = evaluate_routes(inst, base)
+        st = RouteStatus.TRIVIAL
+        for lab in (RouteStatus.UNREACHABLE, RouteStatus.OVER_BUDGET):
+            if lab in labels:
+                st = lab
+        return finish(base, st, obj)
+
+    # Fixed drones' scans are the starting earliest-scan record.
+    rec = np.full(inst.network.n_segments, np.inf)
+    value0 = 0.0
+    if fixed:
+        rec = scan_times(replace(inst, drones=[inst.drones[k] for k in fixed]), [base[k] for k in fixed])
+        value0 = evaluate_routes(
+            replace(inst, drones=[inst.drones[k] for k in fixed]), [base[k] for k in fixed]
+        )
+    rec_abs = rec.copy()
+    graphs = [drone_graph(inst, k) for k in searched]
+    ts = time.perf_counter()
+    deltas, tables = [], []
+    for g in graphs:
+        dl = float(min(delta_s, g.tau.min())) if g.tau.size else delta_s
+        deltas.append(dl)
+        tables.append(bound_table(inst, g, dl))
+    extra["table_s"] = time.perf_counter() - ts
+
+    # Incumbent: the fast planner's routes or the shortest paths, whichever is better.
+    cands = [base]
+    if warm_start:
+        fr = _fast_routes(inst, searched, base)
+        if fr is not None:
+            loose = validate_routes(inst, fr, check_budget=False)
+            strict = validate_routes(inst, fr)
+            if all(c.ok for c in loose) and all(strict[k].ok for k in searched):
+                cands.append(fr)
+    best_routes = max(cands, key=lambda r: evaluate_routes(inst, r))
+    inc_value = evaluate_routes(inst, best_routes)
+    extra["start_objective"] = inc_value
+
+    search = _Search(
+        inst,
+        graphs,
+        tables,
+        deltas,
+        rec_abs.tolist(),
+        value0,
+        rel_gap,
+        deadline,
+        node_limit,
+    )
+    root = search.root_bound()
+    extra["root_bound"] = root
+    ts = time.perf_counter()
+    search.run(inc_value, [list(best_routes[k]) for k in searched])
+    extra["search_s"] = time.perf_counter() - ts
+    extra["nodes"] = search.nodes
+    extra["search_objective"] = search.incumbent
+    routes = list(base)
+    if search.inc_paths is not None:
+        for j, k in enumerate(searched):
+            routes[k] = np.asarray(search.inc_paths[j], dtype=np.int64)
+    checks = validate_routes(inst, routes)
+    if not all(checks[k].ok for k in searched):
+        # Never expected; the search's routes are simple and within budget by
+        # construction. Fall back to the start routes with no claim of optimality.
+        extra["invalid_search_route"] = next(checks[k].problem for k in searched if not checks[k].ok)
+        return finish(best_routes, RouteStatus.FEASIBLE, None)
+    obj = evaluate_routes(inst, routes)
+    # The bound: the best the unexplored or pruned subtrees could hold, or the
+    # incumbent itself. A search value above the re-evaluated one would be a bug in
+    # the search's bookkeeping: then the bound is raised to cover it.
+    bound = max(obj, search.incumbent, search.pruned_max, search.open_max)
+    extra["complete"] = search.complete
+    proven = bound - obj <= rel_gap * max(abs(obj), 1e-9) + 1e-9
+    return finish(routes, RouteStatus.OPTIMAL if proven else RouteStatus.FEASIBLE, bound)
