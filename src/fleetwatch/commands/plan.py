@@ -54,7 +54,7 @@ def register(subparsers: Any) -> None:
     )
     p.add_argument("--drones", type=int, default=2, metavar="K", help="drones of --example")
     p.add_argument("--seed", type=int, default=0, help="seed of --example (and of the planner)")
-    p.add_argument("--planner", choices=("milp", "fast", "shortest"), default="milp")
+    p.add_argument("--planner", choices=("milp", "fast", "shortest", "exact"), default="milp")
     p.add_argument("--timing", choices=("paper", "exact"), default=None, help="MILP timing mode")
     p.add_argument("--time-limit", type=float, default=30.0, metavar="S", help="MILP time limit")
     p.add_argument("--gap", type=float, default=1e-4, metavar="G", help="MILP relative gap")

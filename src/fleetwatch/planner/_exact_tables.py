@@ -94,7 +94,11 @@ def segment_value(inst: PlanningInstance, segs: IntArray, t_abs: FloatArray) -> 
 
 
 def bound_table(
-    inst: PlanningInstance, g: DroneGraph, delta_s: float, penalty: FloatArray | None = None
+    inst: PlanningInstance,
+    g: DroneGraph,
+    delta_s: float,
+    penalty: FloatArray | None = None,
+    t_other: FloatArray | None = None,
 ) -> FloatArray:
     """Completion bounds ``U[a, m]`` of drone ``g`` (module docstring).
 
@@ -110,6 +114,10 @@ def bound_table(
     penalty
         Optional ``λ ≥ 0`` per global segment: gains become ``(value − λ)⁺``
         (a Lagrangian price on segments several drones may scan).
+    t_other
+        Optional earliest scan time per global segment by drones that are fixed
+        (``inf`` where none): gains become the exact marginal change
+        ``R(min(t, t_o)) − R(t_o)``, still non-decreasing in ``t``.
 
     Returns
     -------
@@ -125,7 +133,13 @@ def bound_table(
     ms = np.arange(n_m, dtype=np.float64)
     # Latest arrival at head(b) when r before b is in bucket m: T0 + B − mδ + τ_b.
     t_head = g.t0 + g.budget - ms[None, :] * delta_s + g.tau[:, None]
-    G = segment_value(inst, np.broadcast_to(g.seg[:, None], t_head.shape), t_head)
+    segs2 = np.broadcast_to(g.seg[:, None], t_head.shape)
+    if t_other is None:
+        G = segment_value(inst, segs2, t_head)
+    else:
+        t_o = t_other[g.seg][:, None]
+        base = np.where(np.isfinite(t_o), segment_value(inst, g.seg[:, None], np.minimum(t_o, 1e300)), 0.0)
+        G = segment_value(inst, segs2, np.minimum(t_head, t_o)) - base
     if penalty is not None:
         G = np.maximum(G - penalty[g.seg][:, None], 0.0)
     # Transitions a → b: tail(b) = head(a), b is not a's reverse.
@@ -147,16 +161,66 @@ def bound_table(
         raise ValueError("bucket width exceeds an arc time")
     step = int(fl.min())
     src, first = np.unique(pa, return_index=True)
-    flatU = U.reshape(-1)
-    rowb = pb * n_m
+    # Left padding of -inf columns: a transition below bucket 0 reads -inf without a test.
+    pad = int(ce.max())
+    width = pad + n_m
+    Up = np.full((n_a, width), -np.inf)
+    Up[:, pad:] = U
+    flat = Up.reshape(-1)
+    base_lo = pb * width + pad - ce
+    base_hi = pb * width + pad - fl
+    Gp = G[pb]
     for m0 in range(0, n_m, step):
         m1 = min(m0 + step, n_m)
         mm = np.arange(m0, m1)
-        lo = mm[None, :] - ce[:, None]
-        hi = mm[None, :] - fl[:, None]
-        u_lo = np.where(lo >= 0, flatU[rowb[:, None] + np.maximum(lo, 0)], -np.inf)
-        u_hi = np.where(hi >= 0, flatU[rowb[:, None] + np.maximum(hi, 0)], -np.inf)
-        cand = G[pb, m0:m1] + np.maximum(u_lo, u_hi)
-        red = np.maximum.reduceat(cand, first, axis=0)
-        U[src, m0:m1] = np.maximum(U[src, m0:m1], red)
+        cand = np.maximum(flat[base_lo[:, None] + mm], flat[base_hi[:, None] + mm])
+        cand += Gp[:, m0:m1]
+        Up[src, pad + m0 : pad + m1] = np.maximum.reduceat(cand, first, axis=0)
+    return Up[:, pad:]
     return U
+
+
+def root_walk(
+    inst: PlanningInstance,
+    g: DroneGraph,
+    U: FloatArray,
+    delta_s: float,
+    penalty: FloatArray | None = None,
+) -> tuple[float, IntArray]:
+    """The root bound of drone ``g`` and the segments of a walk attaining it (greedy
+    on ``U``, exact times), with repeats; for the Lagrangian subgradient."""
+    n_m = U.shape[1]
+    lim = PRUNE_TOL_S
+    order = np.argsort(g.tail, kind="stable")
+    tails = g.tail[order]
+    node, a, r = g.origin, -1, g.budget
+    segs: list[int] = []
+    best_root = -np.inf
+    for step in range(g.arcs.shape[0] + 1):
+        lo, hi = np.searchsorted(tails, node), np.searchsorted(tails, node, side="right")
+        cand = order[lo:hi]
+        if a >= 0:
+            cand = cand[cand != g.rev[a]]
+        r2 = r - g.tau[cand]
+        cand, r2 = cand[r2 + lim >= g.to_d[g.head[cand]]], r2[r2 + lim >= g.to_d[g.head[cand]]]
+        if cand.size == 0:
+            break
+        t = g.t0 + g.budget - r2
+        gain = segment_value(inst, g.seg[cand], t)
+        if penalty is not None:
+            gain = np.maximum(gain - penalty[g.seg[cand]], 0.0)
+        m = np.clip((np.maximum(r2, 0.0) / delta_s).astype(np.int64), 0, n_m - 1)
+        cont = np.where(g.head[cand] == g.destination, 0.0, U[cand, m])
+        tot = gain + cont
+        i = int(np.argmax(tot))
+        if step == 0:
+            best_root = float(tot[i])
+        if not np.isfinite(tot[i]):
+            break
+        b = int(cand[i])
+        if penalty is None or gain[i] > 0.0:
+            segs.append(int(g.seg[b]))
+        node, a, r = int(g.head[b]), b, float(r2[i])
+        if node == g.destination:
+            break
+    return best_root, np.asarray(segs, dtype=np.int64)

@@ -55,7 +55,7 @@ _INF = math.inf
 _CHECK_EVERY = 2048
 
 
-class _TimeUp(Exception):
+class _LimitReachedError(Exception):
     """Raised inside the search when a limit is reached."""
 
 
@@ -272,8 +272,8 @@ class _Search:
                     or (self.node_limit is not None and self.nodes >= self.node_limit)
                 ):
                     fr[2] = ptr  # this child stays unexplored
-                    raise _TimeUp
-                bnd, b, h, e2, s, t, delta, ub = c
+                    raise _LimitReachedError
+                _bnd, b, h, e2, s, t, delta, ub = c
                 fr[3] = (j, node[j], arc[j], el[j], rest[j], s, self.rec[s], state["R"], state["rest"])
                 if t < self.rec[s]:
                     self.rec[s] = t
@@ -292,7 +292,7 @@ class _Search:
                     continue
                 frames.append([nxt, children(nxt), 0, None])
             self.complete = True
-        except _TimeUp:
+        except _LimitReachedError:
             for fr in frames:
                 if fr[2] < len(fr[1]):
                     self.open_max = max(self.open_max, fr[1][fr[2]][0])
@@ -300,6 +300,82 @@ class _Search:
             for fr in reversed(frames):
                 if fr[3] is not None:
                     self.rec[fr[3][5]] = fr[3][6]
+
+
+def _make_search(
+    inst: PlanningInstance,
+    searched: list[int],
+    fixed: list[int],
+    routes: list[IntArray],
+    graphs: dict[int, DroneGraph],
+    dl: dict[int, float],
+    tables: list[npt.NDArray[np.float64]],
+    rel_gap: float,
+    deadline: float,
+    node_limit: int | None,
+) -> _Search:
+    """A search over the drones ``searched``; the drones ``fixed`` fly ``routes``."""
+    rec = np.full(inst.network.n_segments, np.inf)
+    value0 = 0.0
+    if fixed:
+        fx = replace(inst, drones=[inst.drones[k] for k in fixed])
+        rec = scan_times(fx, [routes[k] for k in fixed])
+        value0 = evaluate_routes(fx, [routes[k] for k in fixed])
+    return _Search(
+        inst,
+        [graphs[k] for k in searched],
+        tables,
+        [dl[k] for k in searched],
+        rec.tolist(),
+        value0,
+        rel_gap,
+        deadline,
+        node_limit,
+    )
+
+
+def _best_response_ascent(
+    inst: PlanningInstance,
+    searched: list[int],
+    graphs: dict[int, DroneGraph],
+    dl: dict[int, float],
+    routes: list[IntArray],
+    rel_gap: float,
+    deadline: float,
+    rounds: int,
+) -> list[IntArray]:
+    """Improve the incumbent: each drone in turn gets its exact best route against the
+    others' (fixed) routes, until a round changes nothing or the deadline passes.
+
+    The best response is the one-drone search with marginal-value tables (gains
+    ``R(min(t, t_o)) − R(t_o)`` against the others' scans), which are tight, so it is
+    fast; a change is kept only if the cluster's reward grows.
+    """
+    routes = list(routes)
+    value = evaluate_routes(inst, routes)
+    n = len(inst.drones)
+    for _ in range(rounds):
+        changed = False
+        for k in searched:
+            if time.perf_counter() > deadline:
+                return routes
+            others = [j for j in range(n) if j != k]
+            t_o = scan_times(
+                replace(inst, drones=[inst.drones[j] for j in others]), [routes[j] for j in others]
+            )
+            table = bound_table(inst, graphs[k], dl[k], t_other=t_o)
+            search = _make_search(inst, [k], others, routes, graphs, dl, [table], rel_gap, deadline, None)
+            search.run(value, [list(routes[k])])
+            if search.inc_paths is None:
+                continue
+            trial = list(routes)
+            trial[k] = np.asarray(search.inc_paths[0], dtype=np.int64)
+            v = evaluate_routes(inst, trial)
+            if v > value + 1e-9 * max(1.0, abs(value)) and validate_routes(inst, trial)[k].ok:
+                routes, value, changed = trial, v, True
+        if not changed:
+            break
+    return routes
 
 
 def solve_exact(
@@ -310,6 +386,8 @@ def solve_exact(
     delta_s: float = 1.0,
     warm_start: bool = True,
     node_limit: int | None = None,
+    ascent_rounds: int = 3,
+    ascent_share: float = 0.3,
 ) -> PlanResult:
     """Plan one cluster exactly (maximal reward under the earliest-scan rule), with proof.
 
@@ -331,6 +409,11 @@ def solve_exact(
         Start from the fast planner's routes (else from the shortest paths).
     node_limit
         Optional limit on search nodes (a deterministic work limit).
+    ascent_rounds
+        Rounds of exact best responses (each drone against the others' fixed
+        routes) that improve the incumbent before the joint search (K ≥ 2).
+    ascent_share
+        Share of the time limit the best-response rounds may use at most.
 
     Returns
     -------
@@ -375,23 +458,8 @@ def solve_exact(
                 st = lab
         return finish(base, st, obj)
 
-    # Fixed drones' scans are the starting earliest-scan record.
-    rec = np.full(inst.network.n_segments, np.inf)
-    value0 = 0.0
-    if fixed:
-        rec = scan_times(replace(inst, drones=[inst.drones[k] for k in fixed]), [base[k] for k in fixed])
-        value0 = evaluate_routes(
-            replace(inst, drones=[inst.drones[k] for k in fixed]), [base[k] for k in fixed]
-        )
-    rec_abs = rec.copy()
-    graphs = [drone_graph(inst, k) for k in searched]
-    ts = time.perf_counter()
-    deltas, tables = [], []
-    for g in graphs:
-        dl = float(min(delta_s, g.tau.min())) if g.tau.size else delta_s
-        deltas.append(dl)
-        tables.append(bound_table(inst, g, dl))
-    extra["table_s"] = time.perf_counter() - ts
+    graphs = {k: drone_graph(inst, k) for k in searched}
+    dl = {k: float(min(delta_s, graphs[k].tau.min())) if graphs[k].tau.size else delta_s for k in searched}
 
     # Incumbent: the fast planner's routes or the shortest paths, whichever is better.
     cands = [base]
@@ -402,29 +470,29 @@ def solve_exact(
             strict = validate_routes(inst, fr)
             if all(c.ok for c in loose) and all(strict[k].ok for k in searched):
                 cands.append(fr)
-    best_routes = max(cands, key=lambda r: evaluate_routes(inst, r))
-    inc_value = evaluate_routes(inst, best_routes)
-    extra["start_objective"] = inc_value
+    routes = max(cands, key=lambda r: evaluate_routes(inst, r))
+    extra["start_objective"] = evaluate_routes(inst, routes)
 
-    search = _Search(
-        inst,
-        graphs,
-        tables,
-        deltas,
-        rec_abs.tolist(),
-        value0,
-        rel_gap,
-        deadline,
-        node_limit,
-    )
-    root = search.root_bound()
-    extra["root_bound"] = root
     ts = time.perf_counter()
-    search.run(inc_value, [list(best_routes[k]) for k in searched])
+    if len(searched) > 1 and ascent_rounds > 0:
+        routes = _best_response_ascent(
+            inst, searched, graphs, dl, routes, rel_gap, t_wall + ascent_share * time_limit_s, ascent_rounds
+        )
+    extra["ascent_s"] = time.perf_counter() - ts
+    extra["ascent_objective"] = evaluate_routes(inst, routes)
+
+    ts = time.perf_counter()
+    tables = [bound_table(inst, graphs[k], dl[k]) for k in searched]
+    extra["table_s"] = time.perf_counter() - ts
+    search = _make_search(inst, searched, fixed, base, graphs, dl, tables, rel_gap, deadline, node_limit)
+    extra["root_bound"] = search.root_bound()
+    ts = time.perf_counter()
+    search.run(evaluate_routes(inst, routes), [list(routes[k]) for k in searched])
     extra["search_s"] = time.perf_counter() - ts
     extra["nodes"] = search.nodes
     extra["search_objective"] = search.incumbent
-    routes = list(base)
+    best_routes = routes
+    routes = list(routes)
     if search.inc_paths is not None:
         for j, k in enumerate(searched):
             routes[k] = np.asarray(search.inc_paths[j], dtype=np.int64)

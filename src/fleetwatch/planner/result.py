@@ -12,7 +12,7 @@ from fleetwatch._errors import ConfigError
 
 __all__ = ["PLANNERS", "PlanResult", "PlannerOptions", "RouteStatus"]
 
-PLANNERS = ("milp", "fast", "shortest")
+PLANNERS = ("milp", "fast", "shortest", "exact")
 TIMINGS = ("paper", "exact")
 FALLBACKS = ("paper", "incumbent")
 FAST_EFFORTS = ("default", "thorough")
