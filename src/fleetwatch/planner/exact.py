@@ -266,13 +266,12 @@ class _Search:
                     self.pruned_max = max(self.pruned_max, c[0])
                     fr[2] = len(kids)
                     continue
-                self.nodes += 1
-                if self.nodes % _CHECK_EVERY == 0 and (
-                    time.perf_counter() > self.deadline
-                    or (self.node_limit is not None and self.nodes >= self.node_limit)
+                if (self.node_limit is not None and self.nodes >= self.node_limit) or (
+                    self.nodes % _CHECK_EVERY == 0 and time.perf_counter() > self.deadline
                 ):
                     fr[2] = ptr  # this child stays unexplored
                     raise _LimitReachedError
+                self.nodes += 1
                 _bnd, b, h, e2, s, t, delta, ub = c
                 fr[3] = (j, node[j], arc[j], el[j], rest[j], s, self.rec[s], state["R"], state["rest"])
                 if t < self.rec[s]:
