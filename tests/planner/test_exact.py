@@ -10,8 +10,8 @@ import pytest
 from fleetwatch.planner import PlannerOptions, plan
 from fleetwatch.planner._exact_tables import bound_table, drone_graph, root_walk
 from fleetwatch.planner.bruteforce import enumerate_optimum
-from fleetwatch.planner.examples import tiny_grid_instance
 from fleetwatch.planner.exact import solve_exact
+from fleetwatch.planner.examples import tiny_grid_instance
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
 from fleetwatch.planner.result import RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, validate_routes
