@@ -141,7 +141,7 @@ def test_completion_table_bounds_every_route(delta: float, seed: int) -> None:
     best, _ = enumerate_optimum(inst)
     g = drone_graph(inst, 0)
     dl = min(delta, float(g.tau.min()))
-    root, _ = root_walk(inst, g, bound_table(inst, g, dl), dl)
+    root, _ = root_walk(inst, g, bound_table(inst, g, dl))
     assert root >= best - 1e-9
 
 

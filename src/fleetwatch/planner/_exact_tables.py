@@ -24,7 +24,15 @@ import numpy.typing as npt
 
 from fleetwatch.planner.instance import PlanningInstance
 
-__all__ = ["PRUNE_TOL_S", "DroneGraph", "bound_table", "drone_graph", "segment_value"]
+__all__ = [
+    "PRUNE_TOL_S",
+    "BandTable",
+    "DroneGraph",
+    "bound_table",
+    "drone_graph",
+    "root_walk",
+    "segment_value",
+]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -45,6 +53,7 @@ class DroneGraph:
     seg: IntArray  # global segment of each arc
     rev: IntArray  # local index of the reverse arc, -1 if not kept
     to_d: FloatArray  # per global node: shortest time to D (s)
+    from_o: FloatArray  # per global node: shortest time from O' (s)
     origin: int
     destination: int
     t0: float  # absolute time at the origin
@@ -79,6 +88,7 @@ def drone_graph(inst: PlanningInstance, k: int) -> DroneGraph:
         seg=(arcs // 2).astype(np.int64),
         rev=local[arcs ^ 1],
         to_d=d_d,
+        from_o=d_o,
         origin=d.origin,
         destination=d.destination,
         t0=float(inst.t_now_s + d.offset_s),
@@ -93,13 +103,35 @@ def segment_value(inst: PlanningInstance, segs: IntArray, t_abs: FloatArray) -> 
     return np.minimum(info.beta[segs] * info.length_m[segs] * age, info.r_max[segs])
 
 
+@dataclass
+class BandTable:
+    """Completion bounds of one drone, stored per arc over its reachable band only.
+
+    ``values[a][j]`` bounds the walk value after arc ``a`` for remaining budget in
+    bucket ``lo[a] + j``; buckets outside ``[lo[a], lo[a] + len(values[a]))`` hold no
+    real state (below: ``D`` out of reach; above: ``head(a)`` not reachable that early).
+    """
+
+    delta_s: float
+    lo: IntArray
+    band: FloatArray  # (n_arcs, W), -inf padded
+    width: IntArray  # used band length per arc
+
+    def at(self, arcs: IntArray, r: FloatArray) -> FloatArray:
+        """Bounds for arcs ``arcs`` with exact remaining budgets ``r`` (vectorised)."""
+        j = np.clip((np.maximum(r, 0.0) / self.delta_s).astype(np.int64) - self.lo[arcs], 0, None)
+        j = np.minimum(j, np.maximum(self.width[arcs] - 1, 0))
+        return self.band[arcs, j]
+
+
 def bound_table(
     inst: PlanningInstance,
     g: DroneGraph,
     delta_s: float,
     penalty: FloatArray | None = None,
     t_other: FloatArray | None = None,
-) -> FloatArray:
+    clip: bool = False,
+) -> BandTable:
     """Completion bounds ``U[a, m]`` of drone ``g`` (module docstring).
 
     Parameters
@@ -112,36 +144,38 @@ def bound_table(
         Bucket width (s); must not exceed the shortest kept arc time, so every
         transition lowers the bucket.
     penalty
-        Optional ``λ ≥ 0`` per global segment: gains become ``(value − λ)⁺``
-        (a Lagrangian price on segments several drones may scan).
+        Optional ``λ ≥ 0`` per global segment: where ``λ > 0`` gains become
+        ``(value − λ)⁺`` (a Lagrangian price on segments several drones may scan).
     t_other
         Optional earliest scan time per global segment by drones that are fixed
         (``inf`` where none): gains become the exact marginal change
         ``R(min(t, t_o)) − R(t_o)``, still non-decreasing in ``t``.
+    clip
+        Clip negative marginal gains at 0 (needed when several searched drones may
+        scan a segment a fixed drone scans: their negative changes do not add up).
 
     Returns
     -------
-    numpy.ndarray
-        ``(n_arcs, M)`` with ``M = ⌊B/δ⌋ + 1``; ``-inf`` where ``D`` cannot be reached.
+    BandTable
+        ``-inf`` where ``D`` cannot be reached.
     """
     n_a = g.arcs.shape[0]
     n_m = int(np.floor(g.budget / delta_s)) + 1
+    # Band of real states after arc a: to_d(head) ≤ r ≤ B − d(O', head).
+    lo = np.floor(np.maximum(g.to_d[g.head] - 1e-6, 0.0) / delta_s).astype(np.int64)
+    hi = np.minimum(np.floor((g.budget - g.from_o[g.head] + 1e-6) / delta_s).astype(np.int64), n_m - 1)
+    hi = np.maximum(hi, lo)
     U = np.full((n_a, n_m), -np.inf)
     if n_a == 0:
-        return U
+        return BandTable(delta_s, lo, np.full((0, 1), -np.inf), np.zeros(0, dtype=np.int64))
     U[g.head == g.destination, :] = 0.0
-    ms = np.arange(n_m, dtype=np.float64)
-    # Latest arrival at head(b) when r before b is in bucket m: T0 + B − mδ + τ_b.
-    t_head = g.t0 + g.budget - ms[None, :] * delta_s + g.tau[:, None]
-    segs2 = np.broadcast_to(g.seg[:, None], t_head.shape)
-    if t_other is None:
-        G = segment_value(inst, segs2, t_head)
-    else:
-        t_o = t_other[g.seg][:, None]
-        base = np.where(np.isfinite(t_o), segment_value(inst, g.seg[:, None], np.minimum(t_o, 1e300)), 0.0)
-        G = segment_value(inst, segs2, np.minimum(t_head, t_o)) - base
-    if penalty is not None:
-        G = np.maximum(G - penalty[g.seg][:, None], 0.0)
+    seg_pen = None if penalty is None else penalty[g.seg]
+    t_o = None if t_other is None else t_other[g.seg]
+    base_o = None
+    if t_o is not None:
+        fin = np.isfinite(t_o)
+        base_o = np.zeros(n_a)
+        base_o[fin] = segment_value(inst, g.seg[fin], t_o[fin])
     # Transitions a → b: tail(b) = head(a), b is not a's reverse.
     order = np.argsort(g.tail, kind="stable")
     starts = np.searchsorted(g.tail[order], g.head)
@@ -152,44 +186,61 @@ def bound_table(
     pb = order[np.repeat(starts, cnt) + within]
     ok = pb != g.rev[pa]
     pa, pb = pa[ok], pb[ok]
-    if pa.size == 0:
-        return U
-    q = g.tau[pb] / delta_s
-    fl = np.floor(q).astype(np.int64)
-    ce = np.ceil(q).astype(np.int64)
-    if fl.min() < 1:
-        raise ValueError("bucket width exceeds an arc time")
-    step = int(fl.min())
-    src, first = np.unique(pa, return_index=True)
-    # Left padding of -inf columns: a transition below bucket 0 reads -inf without a test.
-    pad = int(ce.max())
-    width = pad + n_m
-    Up = np.full((n_a, width), -np.inf)
-    Up[:, pad:] = U
-    flat = Up.reshape(-1)
-    base_lo = pb * width + pad - ce
-    base_hi = pb * width + pad - fl
-    Gp = G[pb]
-    for m0 in range(0, n_m, step):
-        m1 = min(m0 + step, n_m)
-        mm = np.arange(m0, m1)
-        cand = np.maximum(flat[base_lo[:, None] + mm], flat[base_hi[:, None] + mm])
-        cand += Gp[:, m0:m1]
-        Up[src, pad + m0 : pad + m1] = np.maximum.reduceat(cand, first, axis=0)
-    return Up[:, pad:]
-    return U
+    if pa.size:
+        q = g.tau[pb] / delta_s
+        fl = np.floor(q).astype(np.int64)
+        ce = np.ceil(q).astype(np.int64)
+        if fl.min() < 1:
+            raise ValueError("bucket width exceeds an arc time")
+        step = int(fl.min())
+        # Left padding of -inf columns: a transition below bucket 0 reads -inf.
+        pad = int(ce.max())
+        width = pad + n_m
+        Up = np.full((n_a, width), -np.inf)
+        Up[:, pad:] = U
+        flat = Up.reshape(-1)
+        lo_a, hi_a = lo[pa], hi[pa]
+        for m0 in range(0, n_m, step):
+            m1 = min(m0 + step, n_m)
+            act = np.flatnonzero((lo_a < m1) & (hi_a >= m0))  # transitions whose band meets the block
+            if act.size == 0:
+                continue
+            a_, b_ = pa[act], pb[act]
+            mm = np.arange(m0, m1)
+            rowb = b_ * width + pad
+            cand = np.maximum(flat[(rowb - ce[act])[:, None] + mm], flat[(rowb - fl[act])[:, None] + mm])
+            # Latest arrival at head(b) when r before b is in bucket m: T0 + B − mδ + τ_b.
+            t_head = g.t0 + g.budget - mm[None, :] * delta_s + g.tau[b_][:, None]
+            sb = g.seg[b_][:, None]
+            if t_o is None or base_o is None:
+                gain = segment_value(inst, sb, t_head)
+            else:
+                gain = segment_value(inst, sb, np.minimum(t_head, t_o[b_][:, None])) - base_o[b_][:, None]
+                if clip:
+                    gain = np.maximum(gain, 0.0)
+            if seg_pen is not None:
+                pen = seg_pen[b_][:, None]
+                gain = np.where(pen > 0.0, np.maximum(gain - pen, 0.0), gain)
+            cand += gain
+            first = np.concatenate([[0], np.flatnonzero(a_[1:] != a_[:-1]) + 1])
+            Up[a_[first], pad + m0 : pad + m1] = np.maximum.reduceat(cand, first, axis=0)
+        U = Up[:, pad:]
+    w = hi - lo + 1
+    wmax = int(w.max())
+    idx = np.minimum(lo[:, None] + np.arange(wmax)[None, :], n_m - 1)
+    band = np.take_along_axis(U, idx, axis=1)
+    band[np.arange(wmax)[None, :] >= w[:, None]] = -np.inf
+    return BandTable(delta_s, lo, band, w)
 
 
 def root_walk(
     inst: PlanningInstance,
     g: DroneGraph,
-    U: FloatArray,
-    delta_s: float,
+    U: BandTable,
     penalty: FloatArray | None = None,
 ) -> tuple[float, IntArray]:
     """The root bound of drone ``g`` and the segments of a walk attaining it (greedy
     on ``U``, exact times), with repeats; for the Lagrangian subgradient."""
-    n_m = U.shape[1]
     lim = PRUNE_TOL_S
     order = np.argsort(g.tail, kind="stable")
     tails = g.tail[order]
@@ -208,9 +259,9 @@ def root_walk(
         t = g.t0 + g.budget - r2
         gain = segment_value(inst, g.seg[cand], t)
         if penalty is not None:
-            gain = np.maximum(gain - penalty[g.seg[cand]], 0.0)
-        m = np.clip((np.maximum(r2, 0.0) / delta_s).astype(np.int64), 0, n_m - 1)
-        cont = np.where(g.head[cand] == g.destination, 0.0, U[cand, m])
+            pen = penalty[g.seg[cand]]
+            gain = np.where(pen > 0.0, np.maximum(gain - pen, 0.0), gain)
+        cont = np.where(g.head[cand] == g.destination, 0.0, U.at(cand, r2))
         tot = gain + cont
         i = int(np.argmax(tot))
         if step == 0:
@@ -218,7 +269,7 @@ def root_walk(
         if not np.isfinite(tot[i]):
             break
         b = int(cand[i])
-        if penalty is None or gain[i] > 0.0:
+        if penalty is None or penalty[g.seg[b]] <= 0.0 or gain[i] > 0.0:
             segs.append(int(g.seg[b]))
         node, a, r = int(g.head[b]), b, float(r2[i])
         if node == g.destination:

@@ -43,7 +43,15 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch.planner._exact_tables import PRUNE_TOL_S, DroneGraph, bound_table, drone_graph
+from fleetwatch.planner._exact_tables import (
+    PRUNE_TOL_S,
+    BandTable,
+    DroneGraph,
+    bound_table,
+    drone_graph,
+    root_walk,
+    segment_value,
+)
 from fleetwatch.planner.instance import PlanningInstance
 from fleetwatch.planner.result import PlannerOptions, PlanResult, RouteStatus
 from fleetwatch.planner.validate import evaluate_routes, scan_times, validate_routes
@@ -53,6 +61,8 @@ __all__ = ["solve_exact"]
 IntArray = npt.NDArray[np.int64]
 _INF = math.inf
 _CHECK_EVERY = 2048
+# Node budget of one best response in the ascent (a work limit, for determinism).
+_ASCENT_NODES = 20_000
 
 
 class _LimitReachedError(Exception):
@@ -109,13 +119,15 @@ class _Search:
         self,
         inst: PlanningInstance,
         graphs: list[DroneGraph],
-        tables: list[npt.NDArray[np.float64]],
+        tables: list[BandTable],
         deltas: list[float],
         rec0: list[float],
         value0: float,
         rel_gap: float,
         deadline: float,
         node_limit: int | None,
+        tables2: list[BandTable] | None = None,
+        lam: npt.NDArray[np.float64] | None = None,
     ) -> None:
         info = inst.info
         self.rate = (info.beta * info.length_m).tolist()
@@ -123,8 +135,16 @@ class _Search:
         self.rmax = info.r_max.tolist()
         self.graphs = graphs
         self.deltas = deltas
-        self.U = [t.tolist() for t in tables]
-        self.n_m = [t.shape[1] for t in tables]
+        self.U = [[t.band[b, : t.width[b]].tolist() for b in range(t.band.shape[0])] for t in tables]
+        self.lo = [t.lo.tolist() for t in tables]
+        # Optional second bound: Lagrangian prices λ on shared segments (module docstring).
+        self.dual = tables2 is not None and lam is not None
+        t2 = tables2 if tables2 is not None else tables
+        self.U2 = [[t.band[b, : t.width[b]].tolist() for b in range(t.band.shape[0])] for t in t2]
+        self.lo2 = [t.lo.tolist() for t in t2]
+        self.lam = (lam if lam is not None else np.zeros(inst.network.n_segments)).tolist()
+        self.lam0 = float(sum(v for v, r in zip(self.lam, rec0, strict=True) if r == _INF))
+        self._reach_setup(inst, lam, rec0)
         self.adj: list[dict[int, list[tuple[int, int, float, int]]]] = []
         for g in graphs:
             adj: dict[int, list[tuple[int, int, float, int]]] = {}
@@ -153,13 +173,63 @@ class _Search:
         return m if r > m else r
 
     def _ub(self, j: int, b: int, r: float) -> float:
-        m = int(r / self.deltas[j])
-        n = self.n_m[j]
-        if m >= n:
-            m = n - 1
+        row = self.U[j][b]
+        m = int(r / self.deltas[j]) - self.lo[j][b]
+        if m >= len(row):
+            m = len(row) - 1
         elif m < 0:
             m = 0
-        return float(self.U[j][b][m])
+        return float(row[m])
+
+    def _reach_setup(
+        self, inst: PlanningInstance, lam: npt.NDArray[np.float64] | None, rec0: list[float]
+    ) -> None:
+        """Tables for the reachability refinement of the priced bound: a priced segment
+        no unfinished drone can still reach earns nothing more, so its λ is dropped."""
+        self.reach = False
+        if not self.dual or lam is None:
+            return
+        lam_segs = np.flatnonzero((lam > 0.0) & ~np.isfinite(np.asarray(rec0)))
+        if lam_segs.size == 0:
+            return
+        self.reach = True
+        self.lam_vec = lam[lam_segs]
+        pos = np.full(inst.network.n_segments, -1, dtype=np.int64)
+        pos[lam_segs] = np.arange(lam_segs.shape[0])
+        self.lam_pos = pos.tolist()
+        self.lam_scanned = np.zeros(lam_segs.shape[0], dtype=bool)
+        sp = inst.network.shortest_paths
+        self.reach_tab: list[tuple[dict[int, int], npt.NDArray[np.float64], npt.NDArray[np.int64]]] = []
+        for g in self.graphs:
+            sel = np.flatnonzero(pos[g.seg] >= 0)
+            nodes = np.union1d(g.tail, g.head)
+            # d(node, tail(a)) + τ_a + d(head(a), D) for every kept node and priced arc.
+            dist = sp.rows_m(nodes)[:, g.tail[sel]] / inst.speed_mps
+            need = dist + (g.tau[sel] + g.to_d[g.head[sel]])[None, :]
+            rows = {int(v): i for i, v in enumerate(nodes)}
+            self.reach_tab.append((rows, need, pos[g.seg[sel]]))
+
+    def _lam_reachable(self, node: list[int], el: list[float], done: list[bool]) -> float:
+        covered = np.zeros(self.lam_vec.shape[0], dtype=bool)
+        for j, g in enumerate(self.graphs):
+            if done[j]:
+                continue
+            rows, need, idx = self.reach_tab[j]
+            r = rows.get(node[j])
+            if r is None:
+                continue
+            covered[idx[need[r] <= g.budget - el[j] + PRUNE_TOL_S]] = True
+        covered &= ~self.lam_scanned
+        return float(self.lam_vec[covered].sum())
+
+    def _ub2(self, j: int, b: int, r: float) -> float:
+        row = self.U2[j][b]
+        m = int(r / self.deltas[j]) - self.lo2[j][b]
+        if m >= len(row):
+            m = len(row) - 1
+        elif m < 0:
+            m = 0
+        return float(row[m])
 
     def _thr(self) -> float:
         inc = self.incumbent
@@ -167,16 +237,27 @@ class _Search:
 
     def root_bound(self) -> float:
         """Bound of the empty joint state (every drone at its origin)."""
-        return self.value0 + sum(self._root_rest(j) for j in range(len(self.graphs)))
+        n = len(self.graphs)
+        plain = self.value0 + sum(self._root_rest(j) for j in range(n))
+        if not self.dual:
+            return plain
+        return min(plain, self.value0 + self.lam0 + sum(self._root_rest(j, True) for j in range(n)))
 
-    def _root_rest(self, j: int) -> float:
+    def _root_rest(self, j: int, dual: bool = False) -> float:
         g = self.graphs[j]
         best = -_INF
         for b, h, tau, s in self.adj[j].get(g.origin, []):
             if tau + self.to_d[j][h] > g.budget + PRUNE_TOL_S:
                 continue
-            ub = 0.0 if h == g.destination else self._ub(j, b, g.budget - tau)
-            best = max(best, self._f(s, g.t0 + tau) + ub)
+            gain = self._f(s, g.t0 + tau)
+            if dual:
+                lam = self.lam[s]
+                if lam > 0.0:
+                    gain = max(gain - lam, 0.0)
+                ub = 0.0 if h == g.destination else self._ub2(j, b, g.budget - tau)
+            else:
+                ub = 0.0 if h == g.destination else self._ub(j, b, g.budget - tau)
+            best = max(best, gain + ub)
         return best
 
     def run(self, incumbent: float, inc_paths: list[list[int]]) -> None:
@@ -191,15 +272,19 @@ class _Search:
         visited = [{g.origin} for g in graphs]
         paths = [[g.origin] for g in graphs]
         rest = [self._root_rest(j) for j in range(nk)]
-        state = {"R": self.value0, "rest": sum(rest)}
+        rest2 = [self._root_rest(j, True) for j in range(nk)] if self.dual else [0.0] * nk
+        state = {"R": self.value0, "rest": sum(rest), "rest2": sum(rest2), "lam": self.lam0}
+        dual = self.dual
+        lamv = self.lam
         frames: list[list[Any]] = []
 
-        def children(j: int) -> list[tuple[float, int, int, float, int, float, float, float]]:
+        def children(j: int) -> list[tuple[float, int, int, float, int, float, float, float, float, float]]:
             g = graphs[j]
             out = []
             i, a, e = node[j], arc[j], el[j]
             rv = self.rev[j][a] if a >= 0 else -2
             base = state["R"] + state["rest"] - rest[j]
+            base2 = state["R"] + state["lam"] + state["rest2"] - rest2[j]
             thr = self._thr()
             vis = visited[j]
             to_d = self.to_d[j]
@@ -220,11 +305,35 @@ class _Search:
                 if ub == -_INF:
                     continue
                 bnd = base + delta + ub
+                ub2, dlam = 0.0, 0.0
+                if dual:
+                    if old == _INF:
+                        dlam = -lamv[s]
+                    ub2 = 0.0 if h == g.destination else self._ub2(j, b, g.budget - e2)
+                    bnd2 = base2 + delta + dlam + ub2
+                    if bnd2 < bnd:
+                        bnd = bnd2
+                    if bnd > thr and self.reach:
+                        # Refine: only priced segments some unfinished drone can
+                        # still reach (with this child applied) keep their λ.
+                        pn, pe, pd = node[j], el[j], done[j]
+                        node[j], el[j], done[j] = h, e2, h == g.destination
+                        ps = self.lam_pos[s]
+                        was = bool(self.lam_scanned[ps]) if ps >= 0 else False
+                        if ps >= 0:
+                            self.lam_scanned[ps] = True
+                        lam_r = self._lam_reachable(node, el, done)
+                        if ps >= 0:
+                            self.lam_scanned[ps] = was
+                        node[j], el[j], done[j] = pn, pe, pd
+                        bnd3 = state["R"] + lam_r + state["rest2"] - rest2[j] + delta + ub2
+                        if bnd3 < bnd:
+                            bnd = bnd3
                 if bnd <= thr:
                     if bnd > self.pruned_max:
                         self.pruned_max = bnd
                     continue
-                out.append((bnd, b, h, e2, s, t, delta, ub))
+                out.append((bnd, b, h, e2, s, t, delta, ub, ub2, dlam))
             out.sort(key=lambda c: -c[0])
             return out
 
@@ -247,13 +356,15 @@ class _Search:
                 undo = fr[3]
                 if undo is not None:
                     # Undo the child applied last in this frame.
-                    j, pn, pa, pe, pr, s, old, pR, prest = undo
+                    j, pn, pa, pe, pr, pr2, s, old, pR, prest, prest2, plam = undo
                     visited[j].discard(node[j])
                     paths[j].pop()
-                    node[j], arc[j], el[j], rest[j] = pn, pa, pe, pr
+                    node[j], arc[j], el[j], rest[j], rest2[j] = pn, pa, pe, pr, pr2
                     done[j] = False
                     self.rec[s] = old
-                    state["R"], state["rest"] = pR, prest
+                    state["R"], state["rest"], state["rest2"], state["lam"] = pR, prest, prest2, plam
+                    if self.reach and self.lam_pos[s] >= 0 and old == _INF:
+                        self.lam_scanned[self.lam_pos[s]] = False
                     fr[3] = None
                 j, kids, ptr = fr[0], fr[1], fr[2]
                 if ptr >= len(kids):
@@ -272,13 +383,30 @@ class _Search:
                     fr[2] = ptr  # this child stays unexplored
                     raise _LimitReachedError
                 self.nodes += 1
-                _bnd, b, h, e2, s, t, delta, ub = c
-                fr[3] = (j, node[j], arc[j], el[j], rest[j], s, self.rec[s], state["R"], state["rest"])
+                _bnd, b, h, e2, s, t, delta, ub, ub2, dlam = c
+                fr[3] = (
+                    j,
+                    node[j],
+                    arc[j],
+                    el[j],
+                    rest[j],
+                    rest2[j],
+                    s,
+                    self.rec[s],
+                    state["R"],
+                    state["rest"],
+                    state["rest2"],
+                    state["lam"],
+                )
                 if t < self.rec[s]:
                     self.rec[s] = t
                 state["R"] += delta
                 state["rest"] += ub - rest[j]
-                node[j], arc[j], el[j], rest[j] = h, b, e2, ub
+                state["rest2"] += ub2 - rest2[j]
+                state["lam"] += dlam
+                if self.reach and self.lam_pos[s] >= 0:
+                    self.lam_scanned[self.lam_pos[s]] = True
+                node[j], arc[j], el[j], rest[j], rest2[j] = h, b, e2, ub, ub2
                 visited[j].add(h)
                 paths[j].append(h)
                 if h == graphs[j].destination:
@@ -298,7 +426,7 @@ class _Search:
             # Restore the record of segments (not needed further, kept consistent).
             for fr in reversed(frames):
                 if fr[3] is not None:
-                    self.rec[fr[3][5]] = fr[3][6]
+                    self.rec[fr[3][6]] = fr[3][7]
 
 
 def _make_search(
@@ -308,10 +436,12 @@ def _make_search(
     routes: list[IntArray],
     graphs: dict[int, DroneGraph],
     dl: dict[int, float],
-    tables: list[npt.NDArray[np.float64]],
+    tables: list[BandTable],
     rel_gap: float,
     deadline: float,
     node_limit: int | None,
+    tables2: list[BandTable] | None = None,
+    lam: npt.NDArray[np.float64] | None = None,
 ) -> _Search:
     """A search over the drones ``searched``; the drones ``fixed`` fly ``routes``."""
     rec = np.full(inst.network.n_segments, np.inf)
@@ -330,7 +460,62 @@ def _make_search(
         rel_gap,
         deadline,
         node_limit,
+        tables2,
+        lam,
     )
+
+
+def _fixed_scans(inst: PlanningInstance, fixed: list[int], routes: list[IntArray]) -> npt.NDArray[np.float64]:
+    if not fixed:
+        return np.full(inst.network.n_segments, np.inf)
+    return scan_times(replace(inst, drones=[inst.drones[k] for k in fixed]), [routes[k] for k in fixed])
+
+
+def _lagrangian_prices(
+    inst: PlanningInstance,
+    searched: list[int],
+    graphs: dict[int, DroneGraph],
+    delta_s: float,
+    t_fixed: npt.NDArray[np.float64],
+    iterations: int,
+    step: float,
+) -> tuple[npt.NDArray[np.float64], list[float]]:
+    """Prices λ ≥ 0 on segments two or more searched drones can scan, by a projected
+    subgradient method on the Lagrangian dual of "each segment is claimed at most once".
+
+    For any λ ≥ 0 the cluster's future reward is at most Σ_{unscanned s} λ_s plus
+    each drone's best walk with gains ``(value − λ)⁺`` (a segment's earliest-scan
+    reward is at most that of any scanner, so at most ``λ + Σ_k (value_k − λ)⁺``); the
+    method lowers this bound at the root on coarse tables. Returns the best λ and the
+    root bound of every iteration.
+    """
+    n_seg = inst.network.n_segments
+    count = np.zeros(n_seg)
+    vmax = np.zeros(n_seg)
+    for k in searched:
+        g = graphs[k]
+        count[np.unique(g.seg)] += 1
+        late = segment_value(inst, g.seg, np.full(g.seg.shape, g.t0 + g.budget))
+        np.maximum.at(vmax, g.seg, late)
+    shared = (count >= 2) & ~np.isfinite(t_fixed)
+    lam = np.zeros(n_seg)
+    best, best_lam, trace = _INF, lam, []
+    for it in range(iterations):
+        total = float(lam[shared].sum())
+        hits = np.zeros(n_seg)
+        for k in searched:
+            g = graphs[k]
+            dl = float(min(delta_s, g.tau.min()))
+            table = bound_table(inst, g, dl, penalty=lam, t_other=t_fixed, clip=True)
+            root, segs = root_walk(inst, g, table, lam)
+            total += root
+            np.add.at(hits, segs, 1.0)
+        trace.append(total)
+        if total < best:
+            best, best_lam = total, lam.copy()
+        # ∂/∂λ_s = 1 − (walks scanning s): raise prices of segments claimed twice.
+        lam = np.where(shared, np.clip(lam + step / np.sqrt(it + 1.0) * (hits - 1.0) * vmax, 0.0, vmax), 0.0)
+    return best_lam, trace
 
 
 def _best_response_ascent(
@@ -363,7 +548,9 @@ def _best_response_ascent(
                 replace(inst, drones=[inst.drones[j] for j in others]), [routes[j] for j in others]
             )
             table = bound_table(inst, graphs[k], dl[k], t_other=t_o)
-            search = _make_search(inst, [k], others, routes, graphs, dl, [table], rel_gap, deadline, None)
+            search = _make_search(
+                inst, [k], others, routes, graphs, dl, [table], rel_gap, deadline, _ASCENT_NODES
+            )
             search.run(value, [list(routes[k])])
             if search.inc_paths is None:
                 continue
@@ -387,6 +574,11 @@ def solve_exact(
     node_limit: int | None = None,
     ascent_rounds: int = 3,
     ascent_share: float = 0.3,
+    lagrange_iterations: int = 20,
+    lagrange_delta_s: float = 2.0,
+    lagrange_step: float = 1.0,
+    fine_delta_s: float = 0.25,
+    stage_nodes: int = 50_000,
 ) -> PlanResult:
     """Plan one cluster exactly (maximal reward under the earliest-scan rule), with proof.
 
@@ -413,6 +605,18 @@ def solve_exact(
         routes) that improve the incumbent before the joint search (K ≥ 2).
     ascent_share
         Share of the time limit the best-response rounds may use at most.
+    lagrange_iterations
+        Subgradient iterations for the Lagrangian prices of the second bound
+        (K ≥ 2; 0 = plain bound only).
+    lagrange_delta_s
+        Bucket width of the coarse tables the subgradient iterations use (s).
+    lagrange_step
+        Step of the subgradient iterations, as a share of each segment's value.
+    fine_delta_s
+        Bucket width of the second stage's tables (s).
+    stage_nodes
+        Search nodes of the first stage (plain bounds on ``delta_s`` buckets) before
+        the second stage (K ≥ 2) takes over.
 
     Returns
     -------
@@ -480,15 +684,56 @@ def solve_exact(
     extra["ascent_s"] = time.perf_counter() - ts
     extra["ascent_objective"] = evaluate_routes(inst, routes)
 
+    t_fixed = _fixed_scans(inst, fixed, base)
+    # Stage 1: plain completion bounds on buckets of delta_s, with a node budget when
+    # a second stage may follow.
+    staged = len(searched) > 1 and lagrange_iterations > 0
+    limit1 = node_limit
+    if staged:
+        limit1 = stage_nodes if node_limit is None else min(stage_nodes, node_limit)
     ts = time.perf_counter()
-    tables = [bound_table(inst, graphs[k], dl[k]) for k in searched]
+    tables = [bound_table(inst, graphs[k], dl[k], t_other=t_fixed, clip=True) for k in searched]
     extra["table_s"] = time.perf_counter() - ts
-    search = _make_search(inst, searched, fixed, base, graphs, dl, tables, rel_gap, deadline, node_limit)
+    search = _make_search(inst, searched, fixed, base, graphs, dl, tables, rel_gap, deadline, limit1)
     extra["root_bound"] = search.root_bound()
     ts = time.perf_counter()
     search.run(evaluate_routes(inst, routes), [list(routes[k]) for k in searched])
-    extra["search_s"] = time.perf_counter() - ts
     extra["nodes"] = search.nodes
+    extra["stages"] = 1
+    if staged and not search.complete and time.perf_counter() < deadline:
+        # Stage 2: Lagrangian prices on shared segments (a second bound, with the
+        # reachability refinement) and finer buckets, from stage 1's incumbent.
+        first = search
+        tl = time.perf_counter()
+        lam, trace = _lagrangian_prices(
+            inst, searched, graphs, lagrange_delta_s, t_fixed, lagrange_iterations, lagrange_step
+        )
+        extra["lagrange_s"] = time.perf_counter() - tl
+        extra["lagrange_coarse_roots"] = [round(v, 3) for v in trace]
+        dl2 = {k: float(min(fine_delta_s, graphs[k].tau.min())) for k in searched}
+        tl = time.perf_counter()
+        tables = [bound_table(inst, graphs[k], dl2[k], t_other=t_fixed, clip=True) for k in searched]
+        tables2 = [
+            bound_table(inst, graphs[k], dl2[k], penalty=lam, t_other=t_fixed, clip=True) for k in searched
+        ]
+        extra["table_s"] += time.perf_counter() - tl
+        limit2 = None if node_limit is None else max(node_limit - first.nodes, 1)
+        search = _make_search(
+            inst, searched, fixed, base, graphs, dl2, tables, rel_gap, deadline, limit2, tables2, lam
+        )
+        extra["root_bound_stage2"] = search.root_bound()
+        start = first.inc_paths if first.inc_paths is not None else [list(routes[k]) for k in searched]
+        search.run(first.incumbent, [list(p) for p in start])
+        if search.inc_paths is None:
+            search.inc_paths = first.inc_paths
+        extra["nodes"] += search.nodes
+        extra["stages"] = 2
+        # Stage 1's bound covers what it pruned or left open; stage 2's covers all.
+        if not search.complete:
+            bound1 = max(first.incumbent, first.pruned_max, first.open_max)
+            if bound1 < max(search.incumbent, search.pruned_max, search.open_max):
+                search.pruned_max, search.open_max = -_INF, bound1
+    extra["search_s"] = time.perf_counter() - ts
     extra["search_objective"] = search.incumbent
     best_routes = routes
     routes = list(routes)
