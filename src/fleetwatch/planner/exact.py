@@ -479,6 +479,7 @@ def _lagrangian_prices(
     t_fixed: npt.NDArray[np.float64],
     iterations: int,
     step: float,
+    deadline: float = _INF,
 ) -> tuple[npt.NDArray[np.float64], list[float]]:
     """Prices λ ≥ 0 on segments two or more searched drones can scan, by a projected
     subgradient method on the Lagrangian dual of "each segment is claimed at most once".
@@ -487,7 +488,8 @@ def _lagrangian_prices(
     each drone's best walk with gains ``(value − λ)⁺`` (a segment's earliest-scan
     reward is at most that of any scanner, so at most ``λ + Σ_k (value_k − λ)⁺``); the
     method lowers this bound at the root on coarse tables. Returns the best λ and the
-    root bound of every iteration.
+    root bound of every iteration. Stops early at ``deadline`` (then λ depends on
+    the machine's speed; without a binding deadline it is deterministic).
     """
     n_seg = inst.network.n_segments
     count = np.zeros(n_seg)
@@ -501,6 +503,8 @@ def _lagrangian_prices(
     lam = np.zeros(n_seg)
     best, best_lam, trace = _INF, lam, []
     for it in range(iterations):
+        if time.perf_counter() > deadline:
+            break
         total = float(lam[shared].sum())
         hits = np.zeros(n_seg)
         for k in searched:
@@ -706,7 +710,14 @@ def solve_exact(
         first = search
         tl = time.perf_counter()
         lam, trace = _lagrangian_prices(
-            inst, searched, graphs, lagrange_delta_s, t_fixed, lagrange_iterations, lagrange_step
+            inst,
+            searched,
+            graphs,
+            lagrange_delta_s,
+            t_fixed,
+            lagrange_iterations,
+            lagrange_step,
+            t_wall + 0.5 * time_limit_s,
         )
         extra["lagrange_s"] = time.perf_counter() - tl
         extra["lagrange_coarse_roots"] = [round(v, 3) for v in trace]
