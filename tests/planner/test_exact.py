@@ -153,3 +153,28 @@ def test_registered_as_planner() -> None:
     assert res.planner == "exact"
     assert res.status == RouteStatus.OPTIMAL
     assert res.objective == pytest.approx(best, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 6])
+def test_second_stage_with_prices_is_exact(seed: int) -> None:
+    """Forcing the second stage (Lagrangian prices, reachability refinement, finer
+    buckets) after one node still gives the enumerated optimum with a valid bound."""
+    inst = tiny_grid_instance(3, seed=seed)
+    best, _ = enumerate_optimum(inst)
+    res = solve_exact(inst, stage_nodes=1, warm_start=False, ascent_rounds=0)
+    assert res.extra["stages"] == 2
+    assert res.status == RouteStatus.OPTIMAL
+    assert res.objective == pytest.approx(best, rel=1e-9)
+    assert res.best_bound is not None and res.best_bound >= best - 1e-9
+
+
+@pytest.mark.parametrize("limit", [5, 40, 200])
+def test_second_stage_bound_under_node_limit(limit: int) -> None:
+    """Stopped inside the second stage, the bound still covers the true optimum."""
+    inst = tiny_grid_instance(3, seed=1, alpha=0.9)
+    best, _ = enumerate_optimum(inst)
+    res = solve_exact(inst, stage_nodes=1, node_limit=limit, warm_start=False, ascent_rounds=0)
+    assert res.best_bound is not None and res.best_bound >= best - 1e-9
+    assert res.objective <= best + 1e-9
+    if res.status == RouteStatus.OPTIMAL:
+        assert res.gap is not None and res.gap <= 1e-4
