@@ -209,18 +209,25 @@ class _Search:
             rows = {int(v): i for i, v in enumerate(nodes)}
             self.reach_tab.append((rows, need, pos[g.seg[sel]]))
 
-    def _lam_reachable(self, node: list[int], el: list[float], done: list[bool]) -> float:
+    def _reach_mask(self, j: int, node: int, el: float) -> npt.NDArray[np.bool_]:
+        """Priced segments drone ``j`` can still scan from ``node`` after ``el`` s."""
         covered = np.zeros(self.lam_vec.shape[0], dtype=bool)
-        for j, g in enumerate(self.graphs):
-            if done[j]:
-                continue
-            rows, need, idx = self.reach_tab[j]
-            r = rows.get(node[j])
-            if r is None:
-                continue
-            covered[idx[need[r] <= g.budget - el[j] + PRUNE_TOL_S]] = True
+        rows, need, idx = self.reach_tab[j]
+        r = rows.get(node)
+        if r is not None:
+            covered[idx[need[r] <= self.graphs[j].budget - el + PRUNE_TOL_S]] = True
+        return covered
+
+    def _others_mask(
+        self, j: int, node: list[int], el: list[float], done: list[bool]
+    ) -> npt.NDArray[np.bool_]:
+        """Unscanned priced segments some unfinished drone other than ``j`` can reach."""
+        covered = np.zeros(self.lam_vec.shape[0], dtype=bool)
+        for i in range(len(self.graphs)):
+            if i != j and not done[i]:
+                covered |= self._reach_mask(i, node[i], el[i])
         covered &= ~self.lam_scanned
-        return float(self.lam_vec[covered].sum())
+        return covered
 
     def _ub2(self, j: int, b: int, r: float) -> float:
         row = self.U2[j][b]
@@ -285,6 +292,7 @@ class _Search:
             rv = self.rev[j][a] if a >= 0 else -2
             base = state["R"] + state["rest"] - rest[j]
             base2 = state["R"] + state["lam"] + state["rest2"] - rest2[j]
+            others: npt.NDArray[np.bool_] | None = None
             thr = self._thr()
             vis = visited[j]
             to_d = self.to_d[j]
@@ -316,16 +324,15 @@ class _Search:
                     if bnd > thr and self.reach:
                         # Refine: only priced segments some unfinished drone can
                         # still reach (with this child applied) keep their λ.
-                        pn, pe, pd = node[j], el[j], done[j]
-                        node[j], el[j], done[j] = h, e2, h == g.destination
+                        if others is None:
+                            others = self._others_mask(j, node, el, done)
+                        m = others.copy()
+                        if h != g.destination:
+                            m |= self._reach_mask(j, h, e2) & ~self.lam_scanned
                         ps = self.lam_pos[s]
-                        was = bool(self.lam_scanned[ps]) if ps >= 0 else False
                         if ps >= 0:
-                            self.lam_scanned[ps] = True
-                        lam_r = self._lam_reachable(node, el, done)
-                        if ps >= 0:
-                            self.lam_scanned[ps] = was
-                        node[j], el[j], done[j] = pn, pe, pd
+                            m[ps] = False
+                        lam_r = float(self.lam_vec @ m)
                         bnd3 = state["R"] + lam_r + state["rest2"] - rest2[j] + delta + ub2
                         if bnd3 < bnd:
                             bnd = bnd3
