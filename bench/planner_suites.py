@@ -56,7 +56,7 @@ PROVEN = ("optimal", "trivial")
 
 
 def _run(inst: PlanningInstance, planner: str, time_limit: float) -> dict[str, Any]:
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if planner == "exact":
         from fleetwatch.planner.exact import solve_exact
 
@@ -66,10 +66,12 @@ def _run(inst: PlanningInstance, planner: str, time_limit: float) -> dict[str, A
     else:
         res = plan(inst, PlannerOptions(planner=planner))
     wall = time.perf_counter() - t0
+    cpu = time.process_time() - c0
     routes = [np.asarray(r, dtype=np.int64) for r in res.routes]
     ok = all(c.ok for c in validate_routes(inst, routes, check_budget=False))
     return {
         "wall_s": wall,
+        "cpu_s": cpu,
         "objective": evaluate_routes(inst, routes),
         "status": res.status,
         "bound": res.best_bound,
@@ -111,14 +113,16 @@ def _table(rows: list[dict[str, Any]], manifest: dict[str, dict[str, Any]]) -> l
     for r in rows:
         groups.setdefault((r["planner"], r["suite"], r["k"], r["network"]), []).append(r)
     out = [
-        "| planner | suite | K | network | n | wall median / p90 (s) | proven optimal | "
+        "| planner | suite | K | network | n | wall median / p90 (s) | CPU median (s) | proven optimal | "
         "gap to optimum median / p90 / max | reference |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     order = {s: i for i, s in enumerate(SUITES)}
     for key in sorted(groups, key=lambda g: (order[g[1]], g[3], g[2], g[0])):
         rs = groups[key]
         walls = [r["wall_s"] for r in rs]
+        cpus = [r["cpu_s"] for r in rs if "cpu_s" in r]
+        cpu_txt = f"{statistics.median(cpus):.3f}" if len(cpus) == len(rs) else "–"
         proven = sum(r["status"] in PROVEN for r in rs)
         gaps, kinds = [], set()
         for r in rs:
@@ -130,7 +134,7 @@ def _table(rows: list[dict[str, Any]], manifest: dict[str, dict[str, Any]]) -> l
         note = ("; " + f"{invalid} invalid") if invalid else ""
         out.append(
             f"| {key[0]} | {key[1]} | {key[2]} | {key[3]} | {len(rs)} | "
-            f"{statistics.median(walls):.3f} / {_q(walls, 0.9):.3f} | {proven} / {len(rs)} | "
+            f"{statistics.median(walls):.3f} / {_q(walls, 0.9):.3f} | {cpu_txt} | {proven} / {len(rs)} | "
             f"{_pct(statistics.median(gaps) if gaps else float('nan'))} / {_pct(_q(gaps, 0.9))} / "
             f"{_pct(max(gaps) if gaps else float('nan'))} | "
             f"{' + '.join(sorted(kinds)) or '–'} ({len(gaps)}){note} |"
