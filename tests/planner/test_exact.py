@@ -178,3 +178,20 @@ def test_second_stage_bound_under_node_limit(limit: int) -> None:
     assert res.objective <= best + 1e-9
     if res.status == RouteStatus.OPTIMAL:
         assert res.gap is not None and res.gap <= 1e-4
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "pattern"),
+    [
+        ({"time_limit_s": 0.0}, "time limit"),
+        ({"rel_gap": 1.5}, "rel_gap"),
+        ({"delta_s": 0.0}, "bucket widths"),
+        ({"node_limit": 0}, "node_limit"),
+    ],
+)
+def test_bad_settings_are_one_line_errors(kwargs: dict[str, float], pattern: str) -> None:
+    """Invalid settings raise a ConfigError naming the setting."""
+    from fleetwatch._errors import ConfigError
+
+    with pytest.raises(ConfigError, match=pattern):
+        solve_exact(tiny_grid_instance(1), **kwargs)  # type: ignore[arg-type]

@@ -12,7 +12,10 @@ is taken at the latest arrival the bucket allows (values only grow with time) an
 transition by arc ``b`` may land in either of the two buckets ``r − τ_b`` can fall
 into. Every simple path within the budget is such a walk, so ``U`` never
 underestimates what a real completion earns: it is an upper bound, exact in time up
-to one bucket and relaxed only in elementarity.
+to one bucket, relaxed in elementarity and by at most one bucket of budget per arc.
+Only the band of real states is stored per arc (``d(head, D) ≤ r ≤ B − d(O', head)``;
+a transition from a real state always lands in the band), which also keeps the
+relaxed walks out of unreachable states.
 """
 
 from __future__ import annotations

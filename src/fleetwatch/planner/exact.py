@@ -17,20 +17,31 @@ Method (details and measurements: ``docs/planner.md``, *The exact planner*):
 1. Per drone, ellipse pruning and the completion-bound table ``U[a, m]`` of
    :mod:`fleetwatch.planner._exact_tables`: the best value a walk can still collect
    after arc ``a`` with remaining budget in bucket ``m``, exact in time up to one
-   bucket (remaining budget fixes the arrival time), relaxed only in elementarity.
-2. An incumbent from the fast planner (or the shortest paths).
+   bucket (remaining budget fixes the arrival time), relaxed in elementarity and by
+   at most one bucket of budget per arc.
+2. An incumbent from the fast planner (or the shortest paths), improved for K ≥ 2 by
+   rounds of exact best responses (each drone's optimal route against the others'
+   fixed routes, a one-drone search on marginal-value tables).
 3. Depth-first search over the joint state of all drones, always extending the drone
    whose current time is earliest (so scans are met nearly in time order); the exact
    reward change of every scan is applied against the earliest-scan record. A
    child's bound is the exact value so far plus each drone's ``U``; children are
    explored best bound first and pruned when the bound cannot beat the incumbent by
    more than ``rel_gap``.
-4. At a time or node limit the search stops with its incumbent; the bound is then
+4. For K ≥ 2, if a first stage (1-s buckets, ``stage_nodes`` nodes) does not finish,
+   a second stage restarts from its incumbent with finer buckets and a second bound,
+   the minimum taken at every node: Lagrangian prices ``λ`` on segments several drones
+   can scan (future reward ≤ ``Σ_{unscanned} λ + Σ_k U_k^λ`` with gains
+   ``(value − λ)⁺``), from a projected subgradient method on coarse tables, refined by
+   dropping the price of segments no unfinished drone can still reach.
+5. At a time or node limit the search stops with its incumbent; the bound is then
    the largest bound of any unexplored or pruned subtree, so status and gap stay
    honest.
 
 The returned routes are validated and re-scored by :mod:`fleetwatch.planner.validate`
-(never the search's own sum). Deterministic: no random draw, ties by arc order.
+(never the search's own sum). Deterministic: no random draw, ties by arc order, and
+every inner work limit is a node count; only a binding wall-clock limit makes the
+result depend on the machine's speed.
 """
 
 from __future__ import annotations
@@ -43,6 +54,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch._errors import ConfigError
 from fleetwatch.planner._exact_tables import (
     PRUNE_TOL_S,
     BandTable,
@@ -638,6 +650,14 @@ def solve_exact(
         when no drone can choose); ``drone_status`` per drone; ``extra`` with the
         search statistics (``nodes``, ``root_bound``, ``table_s``, ``search_s``).
     """
+    if not time_limit_s > 0:
+        raise ConfigError(f"time limit must be positive, got {time_limit_s}")
+    if not 0 <= rel_gap < 1:
+        raise ConfigError(f"rel_gap must be in [0, 1), got {rel_gap}")
+    if not min(delta_s, fine_delta_s, lagrange_delta_s) > 0:
+        raise ConfigError("bucket widths (delta_s, fine_delta_s, lagrange_delta_s) must be positive")
+    if node_limit is not None and node_limit < 1:
+        raise ConfigError(f"node_limit must be ≥ 1, got {node_limit}")
     t_wall, t_cpu = time.perf_counter(), time.process_time()
     deadline = t_wall + time_limit_s
     inst = instance
