@@ -333,9 +333,10 @@ class _Search:
                     bnd2 = base2 + delta + dlam + ub2
                     if bnd2 < bnd:
                         bnd = bnd2
-                    if bnd > thr and self.reach:
+                    if bnd > thr and self.reach and bnd2 - state["lam"] - dlam <= thr:
                         # Refine: only priced segments some unfinished drone can
-                        # still reach (with this child applied) keep their λ.
+                        # still reach (with this child applied) keep their λ. (Skipped
+                        # where even dropping every price could not prune the child.)
                         if others is None:
                             others = self._others_mask(j, node, el, done)
                         m = others.copy()
