@@ -181,7 +181,13 @@ def _solve(sub: PlanningInstance, opts: PlannerOptions) -> PlanResult:
     if opts.planner == "exact":
         from fleetwatch.planner.exact import solve_exact
 
-        return solve_exact(sub, time_limit_s=opts.time_limit_s, rel_gap=opts.mip_rel_gap)
+        return solve_exact(
+            sub,
+            time_limit_s=opts.time_limit_s,
+            rel_gap=opts.mip_rel_gap,
+            node_limit=opts.node_limit,
+            warm_start=opts.warm_start,
+        )
     if opts.planner == "milp":
         from fleetwatch.planner.milp import solve_milp
 
