@@ -122,7 +122,8 @@ class BandTable:
 
     def at(self, arcs: IntArray, r: FloatArray) -> FloatArray:
         """Bounds for arcs ``arcs`` with exact remaining budgets ``r`` (vectorised)."""
-        j = np.clip((np.maximum(r, 0.0) / self.delta_s).astype(np.int64) - self.lo[arcs], 0, None)
+        m = (np.maximum(r + PRUNE_TOL_S, 0.0) / self.delta_s).astype(np.int64)
+        j = np.clip(m - self.lo[arcs], 0, None)
         j = np.minimum(j, np.maximum(self.width[arcs] - 1, 0))
         return self.band[arcs, j]
 

@@ -186,7 +186,7 @@ class _Search:
 
     def _ub(self, j: int, b: int, r: float) -> float:
         row = self.U[j][b]
-        m = int(r / self.deltas[j]) - self.lo[j][b]
+        m = int((r + PRUNE_TOL_S) / self.deltas[j]) - self.lo[j][b]
         if m >= len(row):
             m = len(row) - 1
         elif m < 0:
@@ -243,7 +243,7 @@ class _Search:
 
     def _ub2(self, j: int, b: int, r: float) -> float:
         row = self.U2[j][b]
-        m = int(r / self.deltas[j]) - self.lo2[j][b]
+        m = int((r + PRUNE_TOL_S) / self.deltas[j]) - self.lo2[j][b]
         if m >= len(row):
             m = len(row) - 1
         elif m < 0:
@@ -297,39 +297,59 @@ class _Search:
         lamv = self.lam
         frames: list[list[Any]] = []
 
+        rate, bv, rmax, rec = self.rate, self.bv, self.rmax, self.rec
+        inv_d = [1.0 / d for d in self.deltas]
+
         def children(j: int) -> list[tuple[float, int, int, float, int, float, float, float, float, float]]:
+            # The hot loop: values, completion bounds and scan gains inlined.
             g = graphs[j]
             out = []
             i, a, e = node[j], arc[j], el[j]
             rv = self.rev[j][a] if a >= 0 else -2
-            base = state["R"] + state["rest"] - rest[j]
-            base2 = state["R"] + state["lam"] + state["rest2"] - rest2[j]
+            R = state["R"]
+            base = R + state["rest"] - rest[j]
+            base2 = R + state["lam"] + state["rest2"] - rest2[j]
             others: npt.NDArray[np.bool_] | None = None
             thr = self._thr()
             vis = visited[j]
             to_d = self.to_d[j]
             lim = g.budget + PRUNE_TOL_S
+            t0, budget, dest, idl = g.t0, g.budget, g.destination, inv_d[j]
+            Uj, loj, U2j, lo2j = self.U[j], self.lo[j], self.U2[j], self.lo2[j]
             for b, h, tau, s in self.adj[j].get(i, ()):
                 if b == rv or h in vis:
                     continue
                 e2 = e + tau
                 if e2 + to_d[h] > lim:
                     continue
-                t = g.t0 + e2
-                old = self.rec[s]
+                t = t0 + e2
+                old = rec[s]
+                delta = 0.0
                 if t < old:
-                    delta = self._f(s, t) - (self._f(s, old) if old < _INF else 0.0)
+                    v = rate[s] * (t - bv[s])
+                    delta = 0.0 if v <= 0.0 else (rmax[s] if v > rmax[s] else v)
+                    if old < _INF:
+                        v = rate[s] * (old - bv[s])
+                        delta -= 0.0 if v <= 0.0 else (rmax[s] if v > rmax[s] else v)
+                if h == dest:
+                    ub = 0.0
                 else:
-                    delta = 0.0
-                ub = 0.0 if h == g.destination else self._ub(j, b, g.budget - e2)
-                if ub == -_INF:
-                    continue
+                    row = Uj[b]
+                    m = int((budget - e2 + PRUNE_TOL_S) * idl) - loj[b]
+                    n = len(row)
+                    ub = row[n - 1 if m >= n else (0 if m < 0 else m)]
+                    if ub == -_INF:
+                        continue
                 bnd = base + delta + ub
                 ub2, dlam = 0.0, 0.0
                 if dual:
                     if old == _INF:
                         dlam = -lamv[s]
-                    ub2 = 0.0 if h == g.destination else self._ub2(j, b, g.budget - e2)
+                    if h != dest:
+                        row = U2j[b]
+                        m = int((budget - e2 + PRUNE_TOL_S) * idl) - lo2j[b]
+                        n = len(row)
+                        ub2 = row[n - 1 if m >= n else (0 if m < 0 else m)]
                     bnd2 = base2 + delta + dlam + ub2
                     if bnd2 < bnd:
                         bnd = bnd2
@@ -339,14 +359,14 @@ class _Search:
                         # where even dropping every price could not prune the child.)
                         if others is None:
                             others = self._others_mask(j, node, el, done)
-                        m = others.copy()
-                        if h != g.destination:
-                            m |= self._reach_mask(j, h, e2) & ~self.lam_scanned
+                        msk = others.copy()
+                        if h != dest:
+                            msk |= self._reach_mask(j, h, e2) & ~self.lam_scanned
                         ps = self.lam_pos[s]
                         if ps >= 0:
-                            m[ps] = False
-                        lam_r = float(self.lam_vec @ m)
-                        bnd3 = state["R"] + lam_r + state["rest2"] - rest2[j] + delta + ub2
+                            msk[ps] = False
+                        lam_r = float(self.lam_vec @ msk)
+                        bnd3 = R + lam_r + state["rest2"] - rest2[j] + delta + ub2
                         if bnd3 < bnd:
                             bnd = bnd3
                 if bnd <= thr:
@@ -598,7 +618,7 @@ def solve_exact(
     node_limit: int | None = None,
     ascent_rounds: int = 3,
     ascent_share: float = 0.3,
-    lagrange_iterations: int = 20,
+    lagrange_iterations: int = 30,
     lagrange_delta_s: float = 2.0,
     lagrange_step: float = 1.0,
     fine_delta_s: float = 0.25,
