@@ -35,7 +35,7 @@ __all__ = [
     "highs_option_value",
 ]
 
-PLANNERS = ("fast", "milp", "shortest")
+PLANNERS = ("fast", "milp", "exact", "shortest")
 """Planner names (:attr:`PlannerOptions.planner`); :func:`fleetwatch.planner.plan`
 dispatches on them."""
 TIMINGS = ("exact", "paper")

@@ -116,6 +116,18 @@ def _solve(
         return solve_milp(instance, opts, seed=seed, fixed=fixed)
     if opts.planner == "fast":
         return solve_fast(instance, opts, seed=seed, fixed=fixed)
+    if opts.planner == "exact":
+        # The exact search takes the whole cluster and gives drones without a choice
+        # their shortest route itself (the fixed ones here).
+        from fleetwatch.planner.exact import solve_exact
+
+        return solve_exact(
+            instance,
+            time_limit_s=opts.time_limit_s,
+            rel_gap=opts.mip_rel_gap,
+            node_limit=opts.node_limit or None,
+            warm_start=opts.warm_start,
+        )
     raise ValueError(f"no solver for planner {opts.planner!r}")
 
 
