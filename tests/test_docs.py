@@ -1,6 +1,6 @@
 """Run the documentation: every code block of README.md and docs/*.md is a test.
 
-Conventions (also described in docs/README.md, "Code blocks are tests"):
+Conventions (also described for writers in docs/README.md):
 
 - Every ```python block runs, in file order, in one namespace per Markdown file
   (``__name__ == "__main__"``), with a fresh temporary working directory per file.
@@ -76,8 +76,11 @@ def parse_blocks(path: Path) -> list[Block]:
             block.skip = skip.group(1)
         prev = blocks[-1] if blocks else None
         gap = lines[prev_end + 1 : i] if prev is not None else ["start"]
-        if block.lang == "output" and prev is not None and prev.lang == "python" and not any(
-            g.strip() for g in gap
+        if (
+            block.lang == "output"
+            and prev is not None
+            and prev.lang == "python"
+            and not any(g.strip() for g in gap)
         ):
             prev.expected = block.code
         else:
