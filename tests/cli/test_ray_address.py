@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from fleetwatch._errors import FleetwatchError
-from fleetwatch.experiments.runner import _init_within, _probe_address
+from fleetwatch.experiments._ray import _init_within, probe_address
 
 from .conftest import run_cli
 
@@ -66,10 +66,10 @@ def test_probe_reads_ray_client_addresses() -> None:
         srv.bind(("127.0.0.1", 0))
         srv.listen(2)
         port = srv.getsockname()[1]
-        _probe_address(f"ray://127.0.0.1:{port}", 2.0)
-        _probe_address(f"127.0.0.1:{port}", 2.0)
+        probe_address(f"ray://127.0.0.1:{port}", 2.0)
+        probe_address(f"127.0.0.1:{port}", 2.0)
     with pytest.raises(FleetwatchError, match=r"no Ray cluster answers at 'ray://127\.0\.0\.1:"):
-        _probe_address(f"ray://127.0.0.1:{_closed_port()}", 2.0)
+        probe_address(f"ray://127.0.0.1:{_closed_port()}", 2.0)
 
 
 def test_ray_timeout_must_be_positive(sweep_file: Path, one_line_error: Callable[[list[str]], str]) -> None:
