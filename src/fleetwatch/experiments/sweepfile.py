@@ -239,6 +239,27 @@ def parse_sweep(
             raise ConfigError(
                 f"{where}: unknown table or key {key!r}; a sweep file has {', '.join(_TOP_KEYS)}"
             )
+    meta = _meta(data, where)
+    name = meta.get("name", default_name)
+    base = _base(data, meta, where, root)
+    grid = data.get("grid", {})
+    if not isinstance(grid, Mapping):
+        raise ConfigError(f"{where}: [grid] must be a table of key = [values]")
+    grid_flat = _normalise(flatten(grid), where, "[grid]", is_grid=True)
+    points = _points(data, grid_flat, where)
+    swept = dict.fromkeys(itertools.chain(*(p.keys() for p in points), grid_flat.keys()))
+    return Sweep(
+        name=name,
+        description=meta.get("description", ""),
+        base=base,
+        runs=_runs(base, points, grid_flat, where, name, numbered=bool(data.get("points"))),
+        swept=tuple(swept),
+        source=source,
+    )
+
+
+def _meta(data: Mapping[str, Any], where: str) -> Mapping[str, str]:
+    """The checked ``[sweep]`` table."""
     meta = data.get("sweep", {})
     if not isinstance(meta, Mapping):
         raise ConfigError(f"{where}: [sweep] must be a table")
@@ -247,27 +268,25 @@ def parse_sweep(
             raise ConfigError(f"{where}: unknown key 'sweep.{key}'; valid keys: {', '.join(_SWEEP_KEYS)}")
         if not isinstance(meta[key], str):
             raise ConfigError(f"{where}: sweep.{key} must be a string")
-    name = meta.get("name", default_name)
-    description = meta.get("description", "")
+    return meta
 
-    base = Parameters()
-    if "base" in meta:
-        base_path = Path(root) / meta["base"]
-        base = Parameters.from_toml(base_path)
+
+def _base(data: Mapping[str, Any], meta: Mapping[str, str], where: str, root: str | Path) -> Parameters:
+    """The base parameters: ``[sweep] base`` file (or the defaults) with ``[base]`` applied."""
+    base = Parameters.from_toml(Path(root) / meta["base"]) if "base" in meta else Parameters()
     base_table = data.get("base", {})
     if not isinstance(base_table, Mapping):
         raise ConfigError(f"{where}: [base] must be a table of parameters")
-    if base_table:
-        overrides = flatten(base_table)
-        for key in overrides:
-            _check_key(key, where, "[base]", allow_extra=False)
-        base = _resolve(base, overrides, where, "[base]")
+    if not base_table:
+        return base
+    overrides = flatten(base_table)
+    for key in overrides:
+        _check_key(key, where, "[base]", allow_extra=False)
+    return _resolve(base, overrides, where, "[base]")
 
-    grid = data.get("grid", {})
-    if not isinstance(grid, Mapping):
-        raise ConfigError(f"{where}: [grid] must be a table of key = [values]")
-    grid_flat = _normalise(flatten(grid), where, "[grid]", is_grid=True)
 
+def _points(data: Mapping[str, Any], grid_flat: Mapping[str, list[Any]], where: str) -> list[dict[str, Any]]:
+    """The ``[[points]]`` as single values (one empty point when there are none)."""
     raw_points = data.get("points", [])
     if not isinstance(raw_points, list) or not all(isinstance(x, Mapping) for x in raw_points):
         raise ConfigError(f"{where}: points must be an array of tables ([[points]])")
@@ -282,33 +301,28 @@ def parse_sweep(
                 f"{where}: {clash[0]!r} is in both [grid] and [[points]] #{i + 1}; keep it in one"
             )
         points.append({k: v[0] for k, v in flat.items()})
-    if not points:
-        points = [{}]
+    return points or [{}]
 
-    swept: list[str] = []
-    for key in itertools.chain(*(p.keys() for p in points), grid_flat.keys()):
-        if key not in swept:
-            swept.append(key)
 
+def _runs(
+    base: Parameters,
+    points: Sequence[Mapping[str, Any]],
+    grid_flat: Mapping[str, list[Any]],
+    where: str,
+    name: str,
+    *,
+    numbered: bool,
+) -> tuple[RunSpec, ...]:
+    """Points × grid (last grid key fastest), each configuration once."""
     grid_keys = list(grid_flat)
-    runs: list[RunSpec] = []
-    seen: set[str] = set()
+    runs: dict[str, RunSpec] = {}
     for i, point in enumerate(points):
+        label = f"[[points]] #{i + 1}" if numbered else "[grid]"
         for combo in itertools.product(*(grid_flat[k] for k in grid_keys)):
             values = {**point, **dict(zip(grid_keys, combo, strict=True))}
-            label = f"[[points]] #{i + 1}" if raw_points else "[grid]"
             for spec in _expand(base, values, where, label, name):
-                if spec.run_id not in seen:
-                    seen.add(spec.run_id)
-                    runs.append(spec)
-    return Sweep(
-        name=name,
-        description=description,
-        base=base,
-        runs=tuple(runs),
-        swept=tuple(swept),
-        source=source,
-    )
+                runs.setdefault(spec.run_id, spec)
+    return tuple(runs.values())
 
 
 def _expand(
