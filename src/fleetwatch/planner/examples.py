@@ -30,6 +30,9 @@ uniform in ``[0, T_curr]`` everywhere) are simpler alternatives.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import TypedDict, Unpack
+
 import numpy as np
 import numpy.typing as npt
 
@@ -38,7 +41,14 @@ from fleetwatch.information import InformationModel, beta_street_class
 from fleetwatch.network import RoadNetwork
 from fleetwatch.planner.instance import DroneTask, PlanningInstance
 
-__all__ = ["BELIEFS", "random_cluster_instance", "realistic_belief", "tiny_grid_instance"]
+__all__ = [
+    "BELIEFS",
+    "ClusterOptions",
+    "TinyGridOptions",
+    "random_cluster_instance",
+    "realistic_belief",
+    "tiny_grid_instance",
+]
 
 BELIEFS = ("realistic", "uniform", "zeros")
 FloatArray = npt.NDArray[np.float64]
@@ -151,17 +161,32 @@ def _belief(
     raise ConfigError(f"unknown belief kind {kind!r}; use one of {', '.join(BELIEFS)}")
 
 
+class ClusterOptions(TypedDict, total=False):
+    """Keyword options of :func:`random_cluster_instance` (see there for the defaults)."""
+
+    trip_m: tuple[float, float]
+    cluster_radius_m: float
+    alpha: float
+    speed_mps: float
+    belief: str
+
+
+@dataclass(frozen=True)
+class _Cluster:
+    trip_m: tuple[float, float] = (1000.0, 3000.0)
+    cluster_radius_m: float = 300.0
+    alpha: float = 0.3
+    speed_mps: float = 8.0
+    belief: str = "realistic"
+
+
 def random_cluster_instance(
     network: RoadNetwork,
     rng: np.random.Generator,
     *,
     k: int,
-    trip_m: tuple[float, float] = (1000.0, 3000.0),
-    cluster_radius_m: float = 300.0,
-    alpha: float = 0.3,
-    speed_mps: float = 8.0,
-    belief: str = "realistic",
     info: InformationModel | None = None,
+    **options: Unpack[ClusterOptions],
 ) -> PlanningInstance:
     """Draw one cluster's planning instance.
 
@@ -173,26 +198,33 @@ def random_cluster_instance(
         Source of every random draw.
     k
         Number of drones (≥ 1).
-    trip_m
-        Range of the network distance from each origin to its destination (m).
-    cluster_radius_m
-        Planning origins are pairwise within this straight-line distance (m). If the
-        neighbourhood has fewer than ``k`` nodes, origins repeat.
-    alpha
-        Detour factor: ``budget_s = (1 + α) ×`` the shortest flight time.
-    speed_mps
-        Flight speed (m/s).
-    belief
-        ``realistic`` (default), ``uniform`` or ``zeros`` (see the module docstring).
     info
         Information model; default β from the street class
         (:func:`fleetwatch.information.beta_street_class`) and the default saturation.
+    **options
+        Keyword options (:class:`ClusterOptions`):
+
+        ``trip_m``
+            Range of the network distance from each origin to its destination (m);
+            default ``(1000.0, 3000.0)``.
+        ``cluster_radius_m``
+            Planning origins are pairwise within this straight-line distance (m),
+            default 300. If the neighbourhood has fewer than ``k`` nodes, origins repeat.
+        ``alpha``
+            Detour factor, default 0.3: ``budget_s = (1 + α) ×`` the shortest flight time.
+        ``speed_mps``
+            Flight speed (m/s), default 8.
+        ``belief``
+            ``realistic`` (default), ``uniform`` or ``zeros`` (see the module docstring).
 
     Returns
     -------
     PlanningInstance
         With ``meta`` recording the generator's settings.
     """
+    opts = _Cluster(**options)
+    trip_m, cluster_radius_m, alpha = opts.trip_m, opts.cluster_radius_m, opts.alpha
+    speed_mps, belief = opts.speed_mps, opts.belief
     if k < 1:
         raise ConfigError(f"a cluster needs at least one drone, got k={k}")
     if belief not in BELIEFS:
@@ -256,17 +288,29 @@ def random_cluster_instance(
 _TINY_TASKS = ((4, 7), (0, 3), (8, 11), (1, 10))
 
 
+class TinyGridOptions(TypedDict, total=False):
+    """Keyword options of :func:`tiny_grid_instance` (see there for the defaults)."""
+
+    rows: int
+    cols: int
+    pitch_m: float
+    t_now_s: float
+    speed_mps: float
+    offsets_s: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class _TinyGrid:
+    rows: int = 3
+    cols: int = 4
+    pitch_m: float = 100.0
+    t_now_s: float = 1000.0
+    speed_mps: float = 10.0
+    offsets_s: tuple[float, ...] = (0.0, 5.0, 12.0, 3.0)
+
+
 def tiny_grid_instance(
-    k: int = 1,
-    *,
-    rows: int = 3,
-    cols: int = 4,
-    pitch_m: float = 100.0,
-    alpha: float = 0.7,
-    seed: int = 0,
-    t_now_s: float = 1000.0,
-    speed_mps: float = 10.0,
-    offsets_s: tuple[float, ...] = (0.0, 5.0, 12.0, 3.0),
+    k: int = 1, *, alpha: float = 0.7, seed: int = 0, **options: Unpack[TinyGridOptions]
 ) -> PlanningInstance:
     """A hand-checkable instance on a ``rows × cols`` grid (at most 12 nodes).
 
@@ -285,25 +329,32 @@ def tiny_grid_instance(
     ----------
     k
         Number of drones, 1–4.
-    rows, cols
-        Grid size (``rows * cols ≤ 12``; the default tasks need the 3 × 4 grid).
-    pitch_m
-        Edge length (m).
     alpha
         Detour factor.
     seed
         Seed of the belief.
-    t_now_s
-        ``T_curr`` (s).
-    speed_mps
-        Flight speed (m/s).
-    offsets_s
-        ``Δt`` of each drone (s).
+    **options
+        Keyword options (:class:`TinyGridOptions`):
+
+        ``rows``, ``cols``
+            Grid size, default 3 × 4 (``rows * cols ≤ 12``; the default tasks need the
+            3 × 4 grid).
+        ``pitch_m``
+            Edge length (m), default 100.
+        ``t_now_s``
+            ``T_curr`` (s), default 1000.
+        ``speed_mps``
+            Flight speed (m/s), default 10.
+        ``offsets_s``
+            ``Δt`` of each drone (s), default ``(0.0, 5.0, 12.0, 3.0)``.
 
     Returns
     -------
     PlanningInstance
     """
+    opts = _TinyGrid(**options)
+    rows, cols, pitch_m = opts.rows, opts.cols, opts.pitch_m
+    t_now_s, speed_mps, offsets_s = opts.t_now_s, opts.speed_mps, opts.offsets_s
     if not 1 <= k <= len(_TINY_TASKS):
         raise ConfigError(f"tiny_grid_instance supports 1–{len(_TINY_TASKS)} drones, got {k}")
     n = rows * cols

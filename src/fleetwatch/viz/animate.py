@@ -11,8 +11,9 @@ MP4 is written with the ffmpeg binary of the ``imageio-ffmpeg`` package (extra
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, TypedDict, Unpack, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -26,7 +27,7 @@ from fleetwatch.viz._draw import map_axes, network_collection, new_figure, origi
 from fleetwatch.viz.palette import HIGHLIGHT, LEG_COLORS, NETWORK, OKABE_ITO, STATION
 from fleetwatch.viz.states import DroneTracks
 
-__all__ = ["HIGHLIGHT_S", "FleetAnimation", "animate_run", "frame_times"]
+__all__ = ["HIGHLIGHT_S", "FleetAnimation", "VideoOptions", "animate_run", "frame_times"]
 
 HIGHLIGHT_S = 20.0
 """How long (simulated seconds) a merge stays highlighted."""
@@ -208,17 +209,31 @@ def _writer(out: Path, fps: int) -> tuple[Any, dict[str, Any]]:
     raise ConfigError(f"animation file {out.name!r} must end in .mp4 or .gif")
 
 
+class VideoOptions(TypedDict, total=False):
+    """Keyword options of :func:`animate_run` that shape the video (see there)."""
+
+    fps: int
+    speed: float
+    max_frames: int
+    dpi: int
+
+
+@dataclass(frozen=True)
+class _Video:
+    fps: int = 10
+    speed: float = 30.0
+    max_frames: int = 600
+    dpi: int = 100
+
+
 def animate_run(
     run: RunFolder,
     out: str | Path,
     *,
     strategy: str | None = None,
-    fps: int = 10,
-    speed: float = 30.0,
-    max_frames: int = 600,
-    dpi: int = 100,
     progress: bool = True,
     on_frame: Callable[[int, float], None] | None = None,
+    **video: Unpack[VideoOptions],
 ) -> Path:
     """Write the animation of one strategy to ``out`` (``.mp4`` or ``.gif``).
 
@@ -230,18 +245,21 @@ def animate_run(
         Output file; its suffix picks the format.
     strategy
         Strategy to animate (default: ``decentralized`` if present).
-    fps
-        Frames per second of the video.
-    speed
-        Simulated seconds per real second.
-    max_frames
-        Upper bound on the number of frames (see :func:`frame_times`).
-    dpi
-        Resolution.
     progress
         Show a tqdm progress bar on stderr.
     on_frame
         Called with ``(frame index, t)`` after each frame is drawn (for tests).
+    **video
+        Keyword options (:class:`VideoOptions`):
+
+        ``fps``
+            Frames per second of the video (default 10).
+        ``speed``
+            Simulated seconds per real second (default 30).
+        ``max_frames``
+            Upper bound on the number of frames (default 600; see :func:`frame_times`).
+        ``dpi``
+            Resolution (default 100).
 
     Returns
     -------
@@ -251,6 +269,8 @@ def animate_run(
     import matplotlib
     from tqdm import tqdm
 
+    opts = _Video(**video)
+    fps, speed, max_frames, dpi = opts.fps, opts.speed, opts.max_frames, opts.dpi
     path = Path(out)
     writer, rc = _writer(path, fps)
     anim = FleetAnimation(run, strategy)
