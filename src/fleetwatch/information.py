@@ -276,7 +276,8 @@ def beta_random_field(
     phase = rng.uniform(0.0, 2.0 * np.pi, size=n_features)
     amp = rng.normal(0.0, 1.0, size=n_features)
     z = np.sqrt(2.0 / n_features) * (np.cos(mid @ w.T + phase) @ amp)
-    return base * np.exp(sigma * z - 0.5 * sigma**2)
+    beta: FloatArray = base * np.exp(sigma * z - 0.5 * sigma**2)
+    return beta
 
 
 def beta_from_spec(
