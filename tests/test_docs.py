@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import io
+import os
 import re
 import shlex
 import traceback
@@ -162,6 +163,12 @@ def test_python_block(
         pytest.skip(f"marked in the Markdown: {block.skip}")
     if state.failed is not None:
         pytest.fail(f"an earlier block of this file failed ({state.failed}); fix it first")
+    # The sweep runner's forkserver imports its preload modules before it takes the
+    # parent's sys.path (CPython's forkserver.main), so a relative PYTHONPATH such as
+    # ``src`` would resolve against the temporary directory and load another copy.
+    if os.environ.get("PYTHONPATH"):
+        entries = os.environ["PYTHONPATH"].split(os.pathsep)
+        monkeypatch.setenv("PYTHONPATH", os.pathsep.join(str(Path(e).resolve()) for e in entries if e))
     monkeypatch.chdir(state.workdir)
     buf = io.StringIO()
     try:
