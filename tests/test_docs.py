@@ -143,7 +143,7 @@ def _console_blocks() -> list[Any]:
 
 
 @pytest.fixture(scope="module")
-def file_states(tmp_path_factory: pytest.TempPathFactory) -> dict[Path, _FileState]:
+def file_states() -> dict[Path, _FileState]:
     """One state per Markdown file, created on first use."""
     return {}
 
