@@ -27,7 +27,10 @@ def test_the_config_section_is_the_planner_options() -> None:
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
-        ({"planner": "magic"}, "planner: planner = 'magic' is unknown; use one of fast, milp, exact, shortest"),
+        (
+            {"planner": "magic"},
+            "planner: planner = 'magic' is unknown; use one of fast, milp, exact, shortest",
+        ),
         ({"time_limit_s": 0.0}, "time_limit_s = 0.0 is out of range; it must be > 0.0"),
         ({"mip_rel_gap": 1.0}, "mip_rel_gap = 1.0 is out of range"),
         ({"threads": 0}, "threads = 0 is out of range"),

@@ -125,7 +125,7 @@ class BandTable:
         m = (np.maximum(r + PRUNE_TOL_S, 0.0) / self.delta_s).astype(np.int64)
         j = np.clip(m - self.lo[arcs], 0, None)
         j = np.minimum(j, np.maximum(self.width[arcs] - 1, 0))
-        return self.band[arcs, j]
+        return np.asarray(self.band[arcs, j], dtype=np.float64)
 
 
 def bound_table(

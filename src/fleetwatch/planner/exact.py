@@ -178,8 +178,8 @@ class _Search:
         r = self.rate[s] * (t - self.bv[s])
         if r <= 0.0:
             return 0.0
-        m = self.rmax[s]
-        return m if r > m else r
+        m = float(self.rmax[s])
+        return m if r > m else float(r)
 
     def _ub(self, j: int, b: int, r: float) -> float:
         row = self.U[j][b]
