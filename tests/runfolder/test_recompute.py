@@ -10,7 +10,7 @@ import pytest
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES
 from fleetwatch.runfolder import RECOMPUTED_KEYS, recompute_metrics
-from fleetwatch.runfolder.schema import METRIC_KEYS
+from fleetwatch.runfolder.schema import SAVED_METRIC_KEYS
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
@@ -28,4 +28,4 @@ def test_metrics_recomputed_from_logs_equal_reported(
             assert again[key] == pytest.approx(reported[key], rel=1e-9, abs=1e-9), key
         else:
             assert again[key] == reported[key], key
-    assert set(json.loads((out / strategy / "metrics.json").read_text())) == set(METRIC_KEYS)
+    assert set(json.loads((out / strategy / "metrics.json").read_text())) == set(SAVED_METRIC_KEYS)

@@ -15,7 +15,13 @@ from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES
 from fleetwatch.runfolder import recompute_metrics
 from fleetwatch.runfolder.read import read_frame
-from fleetwatch.runfolder.schema import FORMAT_VERSION, METRIC_KEYS, TABLES, TIMING_FIELDS, pyarrow_schema
+from fleetwatch.runfolder.schema import (
+    FORMAT_VERSION,
+    SAVED_METRIC_KEYS,
+    TABLES,
+    TIMING_FIELDS,
+    pyarrow_schema,
+)
 from fleetwatch.sim import run
 
 FILES = (
@@ -56,7 +62,7 @@ def test_run_folder_layout(small_run: tuple[Path, object]) -> None:
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["strategies"] == list(STRATEGIES)
-    assert set(summary["table"]["shortest"]) == set(METRIC_KEYS)
+    assert set(summary["table"]["shortest"]) == set(SAVED_METRIC_KEYS)
     assert json.loads((out / "stations.json").read_text())["nodes"]
     assert json.loads((out / "runfolder.json").read_text()) == {"format_version": FORMAT_VERSION}
     assert Parameters.from_toml(out / "config.toml").simulation.strategies == list(STRATEGIES)
@@ -80,7 +86,7 @@ def test_table_text_and_markdown(small_run: tuple[Path, object]) -> None:
     row = next(line for line in text.splitlines() if line.startswith("Shortest"))
     assert row.split()[-2:] == ["-", "-"]
     md = (out / "table.md").read_text()
-    assert md.count("| Centralized |") == 2  # Table I and the run facts
+    assert md.count("| Centralized |") == 3  # common horizon, own horizons, run facts
     methods = [line.split()[0] for line in text.splitlines()[3:7]]
     assert methods == ["Shortest", "Distributed", "Centralized", "Decentralized"]  # the paper's order
 

@@ -116,6 +116,9 @@ def metrics_from_logs(
         "fallbacks": dict(sorted(fallbacks.items())),
         "largest_cluster": int(max(sizes, default=1)),
         "min_battery_pct": float(min(batteries, default=100.0)),
+        # AoI at any horizon T ≥ end_s is 100 (1 − mean_last_visit / T): what the
+        # common horizon of a run (runfolder.horizon) needs.
+        "mean_last_visit_s": float(np.mean(last)) if last.size else 0.0,
         "wall_s": float(wall_s),
         "budget_overruns": overruns,
         "invariant_violations": len(violations),

@@ -26,6 +26,8 @@ Definitions (``docs/simulation.md``):
 - ``largest_cluster``: most drones merged or planned together in one event (1 when
   no event);
 - ``min_battery_pct``: lowest charge, over the start and every arc end;
+- ``mean_last_visit_s``: mean over segments of ``T^last`` at the end (0 if never
+  scanned);
 - ``budget_overruns``: deliveries longer than ``(1+α) × shortest`` (+1 µs).
 """
 
@@ -132,6 +134,7 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
         "fallbacks": dict(sorted(reasons.items())),
         "largest_cluster": max(sizes, default=1),
         "min_battery_pct": float(batteries.min()),
+        "mean_last_visit_s": float(last.mean()) if last.size else 0.0,
         "budget_overruns": overruns,
     }
 

@@ -7,7 +7,9 @@ Layout (``docs/simulation.md``, section *Run folder*)::
     RUN_DIR/summary.json          strategies, metrics per strategy, version, seed, network
     RUN_DIR/table.md              Table I and the run facts (Markdown)
     RUN_DIR/stations.json         {"nodes": [charging-station node indices]}
-    RUN_DIR/<strategy>/metrics.json   the deterministic metrics (METRIC_KEYS)
+    RUN_DIR/<strategy>/metrics.json   the deterministic metrics (METRIC_KEYS), the
+                                      common-horizon ones (COMMON_METRIC_KEYS) and the
+                                      AoI normalisation text (AOI_NORMALISATION_KEY)
     RUN_DIR/<strategy>/metrics.csv    the same, one header row and one value row
     RUN_DIR/<strategy>/timing.json    what the machine measured (TIMING_FIELDS)
     RUN_DIR/<strategy>/<table>.parquet  the logs (TABLES)
@@ -28,11 +30,15 @@ import pyarrow as pa
 
 __all__ = [
     "ALL_METRIC_KEYS",
+    "AOI_NORMALISATION_KEY",
+    "COMMON_METRIC_KEYS",
+    "COMMON_METRIC_LABELS",
     "CALL_TIMING_COLUMNS",
     "FORMAT_VERSION",
     "LEGS",
     "METRIC_KEYS",
     "METRIC_LABELS",
+    "SAVED_METRIC_KEYS",
     "STRATEGY_NAMES",
     "STRATEGY_ORDER",
     "TABLE1_KEYS",
@@ -147,12 +153,32 @@ METRIC_LABELS: dict[str, str] = {
     "fallbacks": "Fallbacks",
     "largest_cluster": "Largest cluster",
     "min_battery_pct": "Lowest battery (%)",
+    "mean_last_visit_s": "Mean last visit (s)",
     "wall_s": "Wall time (s)",
     "budget_overruns": "Budget overruns",
     "invariant_violations": "Invariant violations",
 }
 """Every metric of a strategy's run, in the simulator's order, with its heading (the
 six of Table I in the paper's wording). Definitions: ``docs/simulation.md``."""
+
+COMMON_METRIC_LABELS: dict[str, str] = {
+    "horizon_common_s": "Common horizon T* (s)",
+    "aoi_common_pct": "Avg. AoI at T* (%)",
+}
+"""Metrics of a strategy at the run's common horizon, with their headings: ``T*`` (s),
+the latest own horizon ``horizon_s`` over the strategies of the run (the slowest
+strategy's last delivery), and the AoI normalised by it, ``100 × (1 −
+mean_last_visit_s / T*)`` (%) — a strategy's drones scan nothing after its own end.
+Coverage and info gain need no second value (no scan after the own end). Written to
+``metrics.json`` (with :data:`AOI_NORMALISATION_KEY`) by ``fleetwatch.sim.run``, not by
+a single strategy's ``simulate``; ``fleetwatch report`` computes them per seed."""
+
+COMMON_METRIC_KEYS = tuple(COMMON_METRIC_LABELS)
+"""Keys of :data:`COMMON_METRIC_LABELS`, in ``metrics.json`` order."""
+
+AOI_NORMALISATION_KEY = "aoi_normalisation"
+"""Text key of ``metrics.json`` that states how ``aoi_pct`` and ``aoi_common_pct`` are
+normalised (own horizon, common horizon ``T*`` in seconds and the strategies it spans)."""
 
 ALL_METRIC_KEYS = tuple(METRIC_LABELS)
 """Every metric a strategy's run computes, in the simulator's order."""
@@ -167,6 +193,10 @@ planner call, in ``call_id`` order."""
 
 METRIC_KEYS = tuple(k for k in ALL_METRIC_KEYS if k not in TIMING_KEYS)
 """Keys of ``metrics.json`` / columns of ``metrics.csv``, in order (no timings)."""
+
+SAVED_METRIC_KEYS = (*METRIC_KEYS, *COMMON_METRIC_KEYS, AOI_NORMALISATION_KEY)
+"""Keys of the ``metrics.json`` of a strategy in a run folder written by ``write_run``:
+:data:`METRIC_KEYS`, then the common-horizon metrics and the AoI normalisation text."""
 
 TABLE1_KEYS = tuple(ALL_METRIC_KEYS[:6])
 """The six metrics of the paper's Table I, in its column order."""

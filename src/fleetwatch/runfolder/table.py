@@ -1,21 +1,35 @@
 """Table I of the paper (performance comparison of the strategies): text, Markdown, LaTeX.
 
 ``fleetwatch run`` renders one run's metrics (:func:`format_text`,
-:func:`format_markdown`); ``fleetwatch report`` renders a sweep's means with intervals
+:func:`format_markdown`): Table I at the run's common horizon ``T*`` first
+(:mod:`~fleetwatch.runfolder.horizon`), then the same figures at each strategy's own
+horizon, then the run facts; ``fleetwatch report`` renders a sweep's means with intervals
 through :func:`markdown_rows` and :func:`latex_rows`. Both put the rows in
 :data:`~fleetwatch.runfolder.schema.STRATEGY_ORDER`, the paper's order.
 """
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from fleetwatch.runfolder.schema import METRIC_LABELS, TABLE1_KEYS, display_name, in_table_order
+from fleetwatch.runfolder.horizon import common_horizon_metrics
+from fleetwatch.runfolder.schema import (
+    COMMON_METRIC_LABELS,
+    METRIC_LABELS,
+    TABLE1_KEYS,
+    display_name,
+    in_table_order,
+)
 
 __all__ = [
+    "COMMON_TABLE_COLUMNS",
     "FACT_KEYS",
+    "OWN_TABLE_COLUMNS",
     "TABLE_COLUMNS",
+    "common_caption",
+    "common_footnote",
     "format_markdown",
     "format_text",
     "latex_rows",
@@ -25,7 +39,15 @@ __all__ = [
 ]
 
 TABLE_COLUMNS = ("Method", *(METRIC_LABELS[k] for k in TABLE1_KEYS))
-"""Header of Table I."""
+"""Header of Table I at each strategy's own horizon (the paper's columns)."""
+
+COMMON_TABLE_COLUMNS = tuple(
+    COMMON_METRIC_LABELS["aoi_common_pct"] if c == METRIC_LABELS["aoi_pct"] else c for c in TABLE_COLUMNS
+)
+"""Header of Table I at the common horizon ``T*`` (the AoI normalised by ``T*``)."""
+
+OWN_TABLE_COLUMNS = ("Method", METRIC_LABELS["horizon_s"], *TABLE_COLUMNS[1:])
+"""Header of the own-horizon table: each strategy's horizon, then Table I's columns."""
 
 FACT_KEYS = (
     "parcels_delivered",
@@ -48,35 +70,74 @@ def _f(x: float, digits: int) -> str:
     return f"{0.0 if abs(v) < 0.5 * 10.0**-digits else v:.{digits}f}"
 
 
-def table_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
+def _with_common(metrics: Mapping[str, Mapping[str, Any]]) -> dict[str, dict[str, Any]]:
+    """``metrics`` with the common-horizon keys (computed when a strategy lacks them)."""
+    if all("aoi_common_pct" in m and "horizon_common_s" in m for m in metrics.values()):
+        return {s: dict(m) for s, m in metrics.items()}
+    common = common_horizon_metrics(metrics)
+    return {s: {**m, **common[s]} for s, m in metrics.items()}
+
+
+def table_rows(metrics: Mapping[str, Mapping[str, Any]], *, horizon: str = "common") -> list[list[str]]:
     """Table I rows (strings) of one run, in the paper's strategy order.
 
     Parameters
     ----------
     metrics
-        Strategy → its metrics (the timing keys included).
+        Strategy → its metrics (the timing keys included), all strategies of one run.
+    horizon
+        ``"common"``: the AoI at the run's common horizon ``T*`` (computed from the
+        metrics when they lack it); ``"own"``: each strategy's horizon and the AoI at it.
 
     Returns
     -------
     list of list of str
-        One row per strategy: display name and the six Table I cells.
+        One row per strategy: display name (``own``: then the horizon) and the six
+        Table I cells.
     """
+    if horizon not in ("common", "own"):
+        raise ValueError(f"horizon must be 'common' or 'own', got {horizon!r}")
+    full = _with_common(metrics) if horizon == "common" else metrics
     rows = []
     for s in in_table_order(metrics):
-        m = metrics[s]
+        m = full[s]
         planned = int(m["planner_calls"]) > 0 or s != "shortest"
+        aoi = m["aoi_common_pct"] if horizon == "common" else m["aoi_pct"]
+        lead = [display_name(s)] if horizon == "common" else [display_name(s), f"{m['horizon_s']:,.1f}"]
         rows.append(
             [
-                display_name(s),
+                *lead,
                 f"{m['total_info_gain']:,.0f}",
                 _f(m["coverage_pct"], 2),
-                _f(m["aoi_pct"], 2),
+                _f(aoi, 2),
                 _f(m["delivery_delay_pct"], 2),
                 f"{int(m['planner_calls']):,}" if planned else "-",
                 f"{m['cpu_s_per_call']:.4f}" if planned else "-",
             ]
         )
     return rows
+
+
+def common_caption(metrics: Mapping[str, Mapping[str, Any]]) -> str:
+    """Title of the main Table I of one run, naming its common horizon ``T*`` in seconds."""
+    t_star = float(next(iter(_with_common(metrics).values()))["horizon_common_s"])
+    return f"Table I — performance comparison of the strategies, common horizon T* = {t_star:,.1f} s"
+
+
+def common_footnote(metrics: Mapping[str, Mapping[str, Any]]) -> str:
+    """The note under the main Table I: how ``T*`` is chosen and the AoI normalised."""
+    full = _with_common(metrics)
+    t_star = float(next(iter(full.values()))["horizon_common_s"])
+    slowest = [display_name(s) for s in in_table_order(full) if float(full[s]["horizon_s"]) == t_star]
+    return (
+        f"Every row over [0, T*], T* = {t_star:,.1f} s = the last delivery of the slowest strategy "
+        f"({', '.join(slowest)}); a strategy's drones scan nothing after its own last delivery, so "
+        "info gain and coverage are its own and AoI = mean over segments of (T* − last visit) / T* "
+        "(never scanned: T*)."
+    )
+
+
+_OWN_TITLE = "At each strategy's own horizon (its last delivery; AoI normalised by it, as in the paper)"
 
 
 def _fact_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
@@ -119,24 +180,37 @@ def _md(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
 
 
 def format_text(metrics: Mapping[str, Mapping[str, Any]]) -> str:
-    """Table I and the run facts of one run as aligned plain text (for the terminal)."""
+    """Table I of one run as aligned plain text (for the terminal).
+
+    Three tables: Table I at the common horizon ``T*`` with its footnote, the same at
+    each strategy's own horizon, and the run facts.
+    """
     if not metrics:
         return ""
     return (
-        "Table I — performance comparison of the strategies\n"
-        + _text(TABLE_COLUMNS, table_rows(metrics))
+        common_caption(metrics)
+        + "\n"
+        + _text(COMMON_TABLE_COLUMNS, table_rows(metrics))
+        + "\n"
+        + textwrap.fill(common_footnote(metrics), width=100)
+        + "\n\n"
+        + _OWN_TITLE
+        + "\n"
+        + _text(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
         + "\n\n"
         + _text(_FACT_COLUMNS, _fact_rows(metrics))
     )
 
 
 def format_markdown(metrics: Mapping[str, Mapping[str, Any]]) -> str:
-    """Table I and the run facts of one run as Markdown tables."""
+    """Table I of one run as Markdown: common horizon, own horizons, run facts."""
     if not metrics:
         return ""
     return (
-        "## Table I — performance comparison of the strategies\n\n"
-        + _md(TABLE_COLUMNS, table_rows(metrics))
+        f"## {common_caption(metrics)}\n\n"
+        + _md(COMMON_TABLE_COLUMNS, table_rows(metrics))
+        + f"\n\n{common_footnote(metrics)}\n\n## {_OWN_TITLE}\n\n"
+        + _md(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
         + "\n\n## Run facts\n\n"
         + _md(_FACT_COLUMNS, _fact_rows(metrics))
         + "\n"

@@ -19,8 +19,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from fleetwatch.params import Parameters
+from fleetwatch.runfolder.horizon import common_horizon_metrics
 from fleetwatch.runfolder.schema import (
+    AOI_NORMALISATION_KEY,
     CALL_TIMING_COLUMNS,
+    COMMON_METRIC_KEYS,
     FORMAT_VERSION,
     METRIC_KEYS,
     TABLES,
@@ -66,7 +69,19 @@ def _write_parquet(path: Path, name: str, columns: Mapping[str, Sequence[Any]]) 
     pq.write_table(table, path)
 
 
-def write_strategy(folder: str | Path, result: StrategyOutput) -> Path:
+def _saved_metrics(metrics: Mapping[str, Any], common: Mapping[str, Any] | None) -> dict[str, Any]:
+    """``metrics.json`` of a strategy: :data:`METRIC_KEYS`, then the common-horizon block."""
+    out = {k: metrics[k] for k in METRIC_KEYS}
+    extra = common if common is not None else metrics
+    for k in (*COMMON_METRIC_KEYS, AOI_NORMALISATION_KEY):
+        if k in extra:
+            out[k] = extra[k]
+    return out
+
+
+def write_strategy(
+    folder: str | Path, result: StrategyOutput, *, common: Mapping[str, Any] | None = None
+) -> Path:
     """Write one strategy's folder: metrics, timing, Parquet logs, violations.
 
     Parameters
@@ -75,6 +90,10 @@ def write_strategy(folder: str | Path, result: StrategyOutput) -> Path:
         ``RUN_DIR/<strategy>`` (created).
     result
         The strategy's metrics and log tables.
+    common
+        The strategy's common-horizon metrics of its run
+        (:func:`~fleetwatch.runfolder.horizon.common_horizon_metrics`); by default those
+        already in ``result.metrics``, if any.
 
     Returns
     -------
@@ -83,11 +102,11 @@ def write_strategy(folder: str | Path, result: StrategyOutput) -> Path:
     """
     d = Path(folder)
     d.mkdir(parents=True, exist_ok=True)
-    metrics = {k: result.metrics[k] for k in METRIC_KEYS}
+    metrics = _saved_metrics(result.metrics, common)
     (d / "metrics.json").write_text(_json(metrics), encoding="utf-8")
     with (d / "metrics.csv").open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
-        w.writerow(METRIC_KEYS)
+        w.writerow(list(metrics))
         w.writerow([json.dumps(v) if isinstance(v, dict) else v for v in metrics.values()])
     calls = result.tables["planner_calls"]
     timing: dict[str, Any] = {k: result.metrics[k] for k in TIMING_KEYS}
@@ -125,7 +144,8 @@ def write_run(out_dir: str | Path, params: Parameters, results: Mapping[str, Str
     d.mkdir(parents=True, exist_ok=True)
     (d / "runfolder.json").write_text(_json({"format_version": FORMAT_VERSION}), encoding="utf-8")
     (d / "config.toml").write_text(params.to_toml(), encoding="utf-8")
-    metrics = {s: {k: r.metrics[k] for k in METRIC_KEYS} for s, r in results.items()}
+    common = common_horizon_metrics({s: r.metrics for s, r in results.items()})
+    metrics = {s: _saved_metrics(r.metrics, common[s]) for s, r in results.items()}
     summary = {
         "strategies": list(results),
         "table": metrics,
@@ -134,10 +154,11 @@ def write_run(out_dir: str | Path, params: Parameters, results: Mapping[str, Str
         "network": params.network,
     }
     (d / "summary.json").write_text(_json(summary), encoding="utf-8")
-    (d / "table.md").write_text(format_markdown({s: r.metrics for s, r in results.items()}), encoding="utf-8")
+    shown = {s: {**r.metrics, **common[s]} for s, r in results.items()}
+    (d / "table.md").write_text(format_markdown(shown), encoding="utf-8")
     first = next(iter(results.values()), None)
     stations = [int(v) for v in np.asarray(first.stations).ravel()] if first is not None else []
     (d / "stations.json").write_text(json.dumps({"nodes": stations}) + "\n", encoding="utf-8")
     for s, r in results.items():
-        write_strategy(d / s, r)
+        write_strategy(d / s, r, common=common[s])
     return d

@@ -24,6 +24,7 @@ from fleetwatch.information import InformationModel, information_for
 from fleetwatch.network import RoadNetwork, load_network
 from fleetwatch.params import STRATEGIES, Parameters
 from fleetwatch.planner import PlannerOptions
+from fleetwatch.runfolder.horizon import common_horizon_metrics
 from fleetwatch.runfolder.recompute import RECOMPUTED_KEYS, recompute_metrics
 from fleetwatch.runfolder.table import format_text
 from fleetwatch.runfolder.write import write_run, write_strategy
@@ -53,7 +54,9 @@ class RunResult:
     params
         The resolved parameters.
     results
-        One :class:`StrategyResult` per strategy, in run order.
+        One :class:`StrategyResult` per strategy, in run order; their metrics hold the
+        common-horizon keys of the run (``horizon_common_s``, ``aoi_common_pct``,
+        ``aoi_normalisation``).
     out_dir
         The run folder, if one was written.
     """
@@ -103,6 +106,8 @@ def run(
     Returns
     -------
     RunResult
+        Each strategy's metrics also at the run's common horizon ``T*``
+        (:func:`fleetwatch.runfolder.horizon.common_horizon_metrics`).
     """
     names = list(strategies) if strategies is not None else list(params.simulation.strategies)
     for s in names:
@@ -117,6 +122,9 @@ def run(
         out.results[s] = simulate(
             params, s, network=net, info=inf, planner=planner, strict=strict, progress=progress
         )
+    # Every row of the run is measured over one span, the slowest strategy's horizon.
+    for s, extra in common_horizon_metrics(out.metrics).items():
+        out.results[s].metrics.update(extra)
     if out_dir is not None:
         out.out_dir = write_run(out_dir, params, out.results)
     return out
