@@ -31,9 +31,9 @@ import pyarrow as pa
 __all__ = [
     "ALL_METRIC_KEYS",
     "AOI_NORMALISATION_KEY",
+    "CALL_TIMING_COLUMNS",
     "COMMON_METRIC_KEYS",
     "COMMON_METRIC_LABELS",
-    "CALL_TIMING_COLUMNS",
     "FORMAT_VERSION",
     "LEGS",
     "METRIC_KEYS",
