@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import textwrap
 import time
@@ -10,7 +11,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from fleetwatch.commands._options import add_network_option
+from fleetwatch.commands._options import add_network_option, add_planner_flags, planner_options_from_args
 from fleetwatch.commands._paths import check_out_dir, staged_dir
 from fleetwatch.params import STRATEGIES
 
@@ -20,7 +21,7 @@ _EPILOG = """\
 examples:
   fleetwatch run                                  # the paper's set-up, all four strategies
   fleetwatch run --strategy decentralized --seed 3 --out runs/dec3
-  fleetwatch run --config my.toml --planner milp
+  fleetwatch run --config my.toml --planner milp --time-limit 5 --gap 1e-3
   fleetwatch run --network data/eixample_edges.csv --drones 50
 
 Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
@@ -55,9 +56,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--seed", type=int, help="seed of the run (fleet, orders)")
     p.add_argument("--drones", type=int, metavar="N", help="number of drones")
     p.add_argument("--parcels", type=int, metavar="N", help="number of parcels")
-    p.add_argument("--planner", choices=("fast", "milp"), help="detour planner (default fast)")
     p.add_argument("--out", metavar="DIR", help="run folder (default runs/seed<SEED>-<time>)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
+    add_planner_flags(
+        p.add_argument_group(
+            "planner options (override the config's [planner] section; saved in config.toml)"
+        )
+    )
     p.set_defaults(func=run)
 
 
@@ -86,12 +91,13 @@ def run(args: argparse.Namespace) -> int:
         changes["fleet.n_drones"] = args.drones
     if args.parcels is not None:
         changes["demand.n_parcels"] = args.parcels
-    if args.planner is not None:
-        changes["planner.planner"] = args.planner
     if args.strategy is not None:
         changes["simulation.strategies"] = list(STRATEGIES) if args.strategy == "all" else [args.strategy]
     if changes:
         params = params.replace(**changes)
+    planner = planner_options_from_args(args, params.planner)
+    if planner != params.planner:
+        params = dataclasses.replace(params, planner=planner)
     out = check_out_dir(args.out if args.out else default_out_dir(params.seed))
     progress = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
