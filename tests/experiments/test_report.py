@@ -47,7 +47,7 @@ def test_report_numbers_tables_and_plots(results: Path, tmp_path: Path) -> None:
     assert "### fleet.n_drones = 3" in md and "### fleet.n_drones = 4" in md
     assert "| Shortest | 3 |" in md and "**Decentralized (proposed)**" in md and "1,213 ± 38" in md
     tex = files.table_tex.read_text(encoding="utf-8")
-    assert tex.count("\\begin{tabular}") == 2 and "\\toprule" in tex and "$\\pm$" in tex and "(\\%)" in tex
+    assert tex.count("\\begin{tabular}") == 4 and "\\toprule" in tex and "$\\pm$" in tex and "(\\%)" in tex
     comp = pd.read_csv(files.comparisons_csv)
     assert set(comp["test"]) == {"paired t-test", "Wilcoxon signed-rank"}
     assert (comp["n_pairs"] == 3).all()  # seed 2 failed for both strategies
@@ -68,7 +68,7 @@ def test_report_without_swept_parameter_draws_strategy_bars(
     files = build_report(tmp_path / "r", tmp_path / "rep")
     assert [p.name for p in files.plots] == ["strategies.png"]
     md = files.table_md.read_text(encoding="utf-8")
-    assert "###" not in md and md.count("| Distributed |") == 1
+    assert "###" not in md and md.count("| Distributed |") == 2  # common and own horizon
     comp = pd.read_csv(files.comparisons_csv)
     assert set(comp["b"]) == {"shortest", "distributed"}
     cov = comp[

@@ -6,8 +6,10 @@
   strategy and parameter point (:func:`~fleetwatch.experiments.stats.summarize`);
 - ``comparisons.csv`` — paired comparisons on common seeds, paired t-test and Wilcoxon
   signed-rank with their p-values (:func:`~fleetwatch.experiments.stats.paired_comparisons`);
-- ``table.md`` and ``table.tex`` — the paper's Table I (one table per parameter
-  point), cells ``mean ± CI half-width``;
+- ``table.md`` and ``table.tex`` — the paper's Table I per parameter point, cells
+  ``mean ± CI half-width``: first at the common horizon ``T*`` of each seed (the last
+  delivery of the seed's slowest strategy, :mod:`~fleetwatch.experiments.horizon`;
+  the AoI normalised by it), then at each strategy's own horizon;
 - ``plots/<metric>_vs_<parameter>.png`` — every Table I metric against every swept
   parameter with CI error bars, one line per strategy; without a swept parameter,
   ``plots/strategies.png`` (one bar chart per metric);
@@ -28,15 +30,32 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from fleetwatch.experiments.horizon import COMMON_COLUMNS, add_common_horizon
 from fleetwatch.experiments.stats import paired_comparisons, point_columns, summarize
 from fleetwatch.experiments.store import METRICS, TABLE1_METRICS, load_results
-from fleetwatch.runfolder.schema import METRIC_LABELS, display_name, in_table_order
+from fleetwatch.runfolder.schema import COMMON_METRIC_LABELS, display_name, in_table_order
+from fleetwatch.runfolder.schema import METRIC_LABELS as _OWN_LABELS
 from fleetwatch.runfolder.table import latex_rows, markdown_rows, tex_escape
 
-__all__ = ["ReportFiles", "build_report", "latex_table", "markdown_table"]
+__all__ = ["MAIN_METRICS", "OWN_METRICS", "ReportFiles", "build_report", "latex_table", "markdown_table"]
+
+METRIC_LABELS = {**_OWN_LABELS, **COMMON_METRIC_LABELS}
+
+MAIN_METRICS = tuple("aoi_common_pct" if m == "aoi_pct" else m for m in TABLE1_METRICS)
+"""Columns of the main Table I: the AoI at each seed's common horizon ``T*``."""
+
+OWN_METRICS = ("horizon_s", *TABLE1_METRICS)
+"""Columns of the second table: each strategy's own horizon and the AoI at it."""
 
 # Decimals per metric in the tables.
-_DECIMALS = {"total_info_gain": 0, "planner_calls": 1, "cpu_s_per_call": 3, "parcels_delivered": 1}
+_DECIMALS = {
+    "total_info_gain": 0,
+    "planner_calls": 1,
+    "cpu_s_per_call": 3,
+    "parcels_delivered": 1,
+    "horizon_s": 1,
+    "horizon_common_s": 1,
+}
 
 
 @dataclass
@@ -145,6 +164,7 @@ def latex_table(
     label: str = "tab:sweep",
     confidence: float = 0.95,
     metrics: Sequence[str] = TABLE1_METRICS,
+    note: str = "",
 ) -> str:
     """The paper-style table of one parameter point as a LaTeX ``table*`` (booktabs).
 
@@ -156,6 +176,8 @@ def latex_table(
         The ``\\label`` of the table.
     confidence
         Printed in the caption.
+    note
+        Appended to the caption (plain text, escaped), e.g. the horizon.
 
     Returns
     -------
@@ -170,9 +192,33 @@ def latex_table(
     )
     if point:
         caption += " (" + tex_escape(_point_title(point)) + ")"
+    if note:
+        caption += ". " + tex_escape(note)
     head = ["$n$", *(tex_escape(METRIC_LABELS.get(m, m)) for m in metrics)]
     rows = {s: [str(n), *cells] for s, n, cells in _table_rows(sel, metrics, missing="-", pm=" $\\pm$ ")}
     return latex_rows(head, rows, caption=caption, label=label)
+
+
+_OWN_NOTE = (
+    "At each strategy's own horizon: every run measured until its own last delivery, "
+    "AoI normalised by it (as in the paper)"
+)
+
+
+def _horizon_note(df: pd.DataFrame, point: Mapping[str, Any]) -> str:
+    """How the point's AoI is normalised: T* per seed, with its mean and range in seconds."""
+    t = _rows_of_point(df, point)["horizon_common_s"].dropna()
+    rule = (
+        "AoI normalised by T*, the last delivery of the slowest strategy of each seed "
+        "(no scans after a strategy's own end)"
+    )
+    if t.empty:
+        return rule
+    per_seed = t.groupby(_rows_of_point(df, point).loc[t.index, "seed"]).first() if "seed" in df else t
+    return (
+        f"{rule}; T* = {per_seed.mean():,.1f} s on average over {len(per_seed)} seed(s) "
+        f"({per_seed.min():,.1f}–{per_seed.max():,.1f} s)"
+    )
 
 
 def _p(v: float) -> str:
@@ -346,9 +392,10 @@ def build_report(
     (out / "plots").mkdir(parents=True, exist_ok=True)
     ok = df[df["status"] == "ok"]
     keys = point_columns(ok if not ok.empty else df)
-    metrics = [m for m in METRICS if m in df.columns]
+    df = add_common_horizon(df, keys)
+    metrics = [m for m in (*METRICS, *COMMON_COLUMNS) if m in df.columns]
     summary = summarize(df, metrics=metrics, by=keys, confidence=confidence)
-    comp = paired_comparisons(df, metrics=list(TABLE1_METRICS), by=keys, confidence=confidence)
+    comp = paired_comparisons(df, metrics=[*MAIN_METRICS, "aoi_pct"], by=keys, confidence=confidence)
     files = ReportFiles(
         out_dir=out,
         summary_csv=out / "summary.csv",
@@ -364,11 +411,37 @@ def build_report(
     md_tables, tex_tables = [], []
     for i, point in enumerate(_points(summary, keys) if not summary.empty else []):
         heading = f"### {_point_title(point)}\n\n" if point else ""
-        md_tables.append(heading + markdown_table(summary, point))
-        tex_tables.append(latex_table(summary, point, label=f"tab:sweep-{i + 1}", confidence=confidence))
+        t_note = _horizon_note(df, point)
+        md_tables.append(
+            heading
+            + f"At the common horizon: {t_note}\n\n"
+            + markdown_table(summary, point, MAIN_METRICS)
+            + f"\n{_OWN_NOTE}\n\n"
+            + markdown_table(summary, point, OWN_METRICS)
+        )
+        tex_tables.append(
+            latex_table(
+                summary,
+                point,
+                label=f"tab:sweep-{i + 1}",
+                confidence=confidence,
+                metrics=MAIN_METRICS,
+                note=t_note,
+            )
+            + latex_table(
+                summary,
+                point,
+                label=f"tab:sweep-{i + 1}-own",
+                confidence=confidence,
+                metrics=OWN_METRICS,
+                note=_OWN_NOTE,
+            )
+        )
     note = (
         f"Cells: mean ± {pct} % Student-t confidence interval half-width over the n seeds "
-        "that finished; – where undefined.\n\n"
+        "that finished; – where undefined. The first table of each point measures every "
+        "strategy of a seed over one span, the seed's common horizon T*; the second, "
+        "each over its own.\n\n"
     )
     files.table_md.write_text(note + "\n".join(md_tables), encoding="utf-8")
     tex = "% requires \\usepackage{booktabs}\n" + "\n".join(tex_tables)
@@ -377,7 +450,7 @@ def build_report(
     if plots and not summary.empty:
         if keys:
             for param in keys:
-                for m in TABLE1_METRICS:
+                for m in MAIN_METRICS:
                     if m not in metrics:
                         continue
                     path = out / "plots" / f"{_safe(m)}_vs_{_safe(param)}.png"
@@ -385,7 +458,7 @@ def build_report(
                     files.plots.append(path)
         else:
             path = out / "plots" / "strategies.png"
-            _plot_strategies(summary, [m for m in TABLE1_METRICS if m in metrics], path, confidence)
+            _plot_strategies(summary, [m for m in MAIN_METRICS if m in metrics], path, confidence)
             files.plots.append(path)
 
     bad = df[df["status"] != "ok"]
