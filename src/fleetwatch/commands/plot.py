@@ -15,11 +15,12 @@ def register(subparsers: Any) -> None:
     """Add the ``plot`` sub-command to ``subparsers``."""
     p: argparse.ArgumentParser = subparsers.add_parser(
         "plot",
-        help="draw the figures of a run folder (info gain, snapshot, 3D cluster view, maps, metrics)",
+        help="draw the figures of a run folder (info gain, snapshot, 3D view, maps, metrics, traffic error)",
         description=(
             "Draw the figures of a run folder written by `fleetwatch run --out`: information "
             "gain over time, a snapshot of the fleet, the spatiotemporal view of one cluster, "
-            "maps of coverage and age of information, and bar charts of the Table I metrics."
+            "maps of coverage and age of information, bar charts of the Table I metrics and, when "
+            "the run has traffic results (run --traffic sumo), the traffic estimation error over time."
         ),
     )
     p.add_argument("run_dir", metavar="RUN_DIR", help="run folder (the --out of fleetwatch run)")
@@ -76,6 +77,24 @@ def run(args: argparse.Namespace) -> int:
             call_id=args.cluster,
             dpi=args.dpi,
         )
+        written += _traffic_figures(Path(args.run_dir), tmp, args.format, args.dpi)
     for path in written:
         print(out / path.relative_to(tmp))
     return 0
+
+
+def _traffic_figures(run_dir: Path, out: Path, fmt: str, dpi: int) -> list[Path]:
+    """The estimation error over time (speed and density, Kalman map), when the run
+    folder holds traffic results (``fleetwatch run --traffic sumo`` or ``traffic evaluate``)."""
+    from fleetwatch.traffic.evaluate import SUMMARY_FILE
+    from fleetwatch.viz.traffic_error import plot_traffic_error
+
+    if not (run_dir / SUMMARY_FILE).is_file():
+        return []
+    written = []
+    for name, metric in (("speed", "speed_rmse_mps"), ("density", "density_rmse_veh_km")):
+        fig = plot_traffic_error(run_dir, metric=metric, estimator="kalman")
+        path = out / f"traffic_error_{name}.{fmt}"
+        fig.savefig(path, dpi=dpi)
+        written.append(path)
+    return written

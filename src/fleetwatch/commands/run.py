@@ -23,6 +23,7 @@ examples:
   fleetwatch run --strategy decentralized --seed 3 --out runs/dec3
   fleetwatch run --config my.toml --planner milp --time-limit 5 --gap 1e-3
   fleetwatch run --network data/eixample_edges.csv --drones 50
+  fleetwatch run --traffic sumo --out runs/demo      # + SUMO traffic truth, needs fleetwatch[traffic]
 
 Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
 runs/seed0-20260101-120000. Command-line options override the config file.
@@ -57,6 +58,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--drones", type=int, metavar="N", help="number of drones")
     p.add_argument("--parcels", type=int, metavar="N", help="number of parcels")
     p.add_argument("--out", metavar="DIR", help="run folder (default runs/seed<SEED>-<time>)")
+    p.add_argument(
+        "--traffic",
+        choices=("none", "sumo"),
+        default="none",
+        help="sumo: after the fleet, simulate the car traffic with Eclipse SUMO and score every "
+        'strategy\'s traffic map against it (a "Traffic knowledge" table; needs pip install '
+        '"fleetwatch[traffic]"; docs/traffic.md). Default none',
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or status lines")
     add_planner_flags(
         p.add_argument_group(
@@ -99,16 +108,45 @@ def run(args: argparse.Namespace) -> int:
     if planner != params.planner:
         params = dataclasses.replace(params, planner=planner)
     out = check_out_dir(args.out if args.out else default_out_dir(params.seed))
+    traffic = args.traffic == "sumo"
+    if traffic:
+        from fleetwatch.traffic._sumo import sumo_home
+
+        sumo_home()  # a missing extra stops here, before the fleet is simulated
+    from fleetwatch.network import load_network
+
+    network = load_network(params.network)
     progress = not args.quiet and sys.stderr.isatty()
     t0 = time.perf_counter()
+    knowledge: dict[str, dict[str, float]] = {}
     with staged_dir(out) as tmp:
-        result = run_strategies(params, out_dir=tmp, progress=progress)
+        result = run_strategies(params, out_dir=tmp, progress=progress, network=network)
+        t_fleet = time.perf_counter() - t0
+        if traffic:
+            knowledge = _traffic_study(tmp, network, params.network, progress=progress)
     print(result.table)
+    if knowledge:
+        from fleetwatch.traffic.knowledge import knowledge_text
+
+        print("\n" + knowledge_text(knowledge))
     if not args.quiet:
         bad = {s: m["invariant_violations"] for s, m in result.metrics.items() if m["invariant_violations"]}
         if bad:
             print(
                 f"warning: invariant violations {bad}; see violations.txt in the run folder", file=sys.stderr
             )
-        print(f"\nrun folder: {out}  ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+        total = time.perf_counter() - t0
+        extra = f"; fleet {t_fleet:.1f} s, traffic {total - t_fleet:.1f} s" if traffic else ""
+        print(f"\nrun folder: {out}  ({total:.1f} s{extra})", file=sys.stderr)
     return 0
+
+
+def _traffic_study(folder: Path, network: Any, spec: str, *, progress: bool) -> dict[str, dict[str, float]]:
+    """SUMO truth and estimation errors of a run folder; the table is appended to table.md."""
+    from fleetwatch.traffic.knowledge import knowledge_markdown
+    from fleetwatch.traffic.study import run_traffic_study
+
+    summary = run_traffic_study(folder, network, network_spec=spec, progress=progress)
+    with (folder / "table.md").open("a", encoding="utf-8") as fh:
+        fh.write("\n" + knowledge_markdown(summary))
+    return summary
