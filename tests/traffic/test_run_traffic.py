@@ -58,7 +58,7 @@ def test_run_with_traffic_writes_the_study_and_the_table(traffic_run: tuple[Path
         assert (out / s / "traffic_error.parquet").is_file()
     assert printed.index("common horizon T*") < printed.index("Traffic knowledge")
     head, rows = knowledge_rows(summary)
-    assert [r[0] for r in rows][0] == "Shortest" and len(rows) == 4
+    assert [r[0] for r in rows] == ["Shortest", "Distributed", "Centralized", "Decentralized (proposed)"]
     est = better_estimator(summary, "speed_rmse_mps")
     assert f"Speed RMSE {est} (m/s)" in head
     dec = next(r for r in rows if r[0].startswith("Decentralized"))
