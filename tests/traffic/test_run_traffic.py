@@ -15,7 +15,8 @@ from tests.traffic.conftest import tiny_grid
 
 @pytest.fixture(scope="module")
 def traffic_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
-    """`fleetwatch run --traffic sumo` on the tiny grid: 3 drones, 4 parcels, two strategies."""
+    """`fleetwatch run --traffic sumo` on the tiny grid (3 drones, 4 parcels, all four
+    strategies), run from the folder with a relative --out (SUMO runs in the study folder)."""
     pytest.importorskip("sumo")
     from fleetwatch.network import save_network_csv
 
@@ -36,14 +37,20 @@ def traffic_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
         "--traffic",
         "sumo",
         "--out",
-        str(out),
+        "run",
     ]
     import contextlib
     import io
+    import os
 
     buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        assert main(argv) == 0
+    here = Path.cwd()
+    os.chdir(root)
+    try:
+        with contextlib.redirect_stdout(buf):
+            assert main(argv) == 0
+    finally:
+        os.chdir(here)
     return out, buf.getvalue()
 
 

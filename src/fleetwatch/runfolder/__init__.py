@@ -7,6 +7,7 @@ replay, report and recompute read it with :func:`load_run`.
 """
 
 from fleetwatch._errors import RunFolderError as RunFolderError
+from fleetwatch.runfolder.horizon import common_horizon_metrics as common_horizon_metrics
 from fleetwatch.runfolder.metrics import metrics_from_logs as metrics_from_logs
 from fleetwatch.runfolder.read import Frame as Frame
 from fleetwatch.runfolder.read import RunFolder as RunFolder
@@ -39,6 +40,7 @@ __all__ = [
     "RunFolderError",
     "StrategyOutput",
     "StrategyRun",
+    "common_horizon_metrics",
     "folder_version",
     "format_markdown",
     "format_text",

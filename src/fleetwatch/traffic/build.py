@@ -61,7 +61,7 @@ def build_traffic(
         The recorded truth (also in ``out_dir/traffic.parquet``).
     """
     p = params or TrafficParams()
-    d = Path(out_dir)
+    d = Path(out_dir).resolve()  # SUMO runs with the study folder as its cwd
     d.mkdir(parents=True, exist_ok=True)
     wall: dict[str, float] = {}
     t0 = time.perf_counter()
