@@ -15,6 +15,13 @@ Layout (``docs/simulation.md``, section *Run folder*)::
     RUN_DIR/<strategy>/<table>.parquet  the logs (TABLES)
     RUN_DIR/<strategy>/violations.txt   invariant violations, one a line (only if any)
 
+With ``fleetwatch run --traffic sumo`` (``docs/traffic.md``) also::
+
+    RUN_DIR/traffic/                  the SUMO study (traffic.parquet, traffic.json, inputs)
+    RUN_DIR/traffic_summary.json      time-mean traffic-map errors per strategy
+    RUN_DIR/<strategy>/traffic_error.parquet  the errors per interval and estimator
+    RUN_DIR/table.md                  … ends with the "Traffic knowledge" table
+
 Everything but ``timing.json`` is a function of the parameters and the seed: two runs
 with one seed give identical bytes. Folders written before ``runfolder.json`` existed
 carry no marker; they are read as version 1 (timings inside ``metrics.json`` and as
