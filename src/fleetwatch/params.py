@@ -120,7 +120,7 @@ class SimulationParams:
 
     strategies: list[str] = _spec(list(STRATEGIES), doc="strategies to run, in order")
     horizon_cap_s: float = _spec(21600.0, lo=0.0, lo_open=True, doc="stop a run at this time (s)")
-    chunk_size: int = _spec(3, lo=1, doc="most drones in one joint planner call")
+    chunk_size: int = _spec(3, lo=1, doc="most drones in one centralized planner call")
     planner_workers: int = _spec(
         1, lo=1, doc="processes for independent clusters' planner calls at one instant (1: serial)"
     )
@@ -129,6 +129,22 @@ class SimulationParams:
     )
     comm_tick_s: float = _spec(1.0, lo=0.0, lo_open=True, hi=1.0, doc="communication tick (s)")
     dispatch: str = _spec("closest", choices=("closest", "fifo"), doc="parcel choice of an available drone")
+    cluster_members: str = _spec(
+        "delivering",
+        choices=("delivering", "all"),
+        doc="drones that link, merge beliefs and trigger cluster replans (delivering: carrying a parcel)",
+    )
+    decentralized_chunk_size: int = _spec(
+        0, lo=0, doc="most drones in one decentralized planner call (0: the whole cluster in one call)"
+    )
+    centralized_replan: str = _spec(
+        "paper",
+        choices=("paper", "pickup-delivering"),
+        doc="centralized rule at a pickup (paper: solo plan, then all delivering drones in chunks)",
+    )
+    scan_legs: str = _spec(
+        "all", choices=("all", "delivery"), doc="legs on which drones scan (all, or delivery legs only)"
+    )
 
     def __post_init__(self) -> None:
         # The strategy registry imports this module, so it is looked up at check time.

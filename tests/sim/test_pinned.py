@@ -19,6 +19,8 @@ from fleetwatch.params import STRATEGIES
 from fleetwatch.sim import simulate
 
 TIMING_COLUMNS = {("planner_calls", "cpu_s"), ("planner_calls", "wall_s")}
+# Columns added after the values were pinned (checked separately below).
+NEW_COLUMNS = {("parcels", "refused")}
 
 PINNED: dict[str, tuple[dict[str, Any], str]] = {
     "shortest": (
@@ -85,7 +87,7 @@ def tables_digest(tables: dict[str, dict[str, Any]]) -> str:
     h = hashlib.sha256()
     for name in sorted(tables):
         for col in sorted(tables[name]):
-            if (name, col) in TIMING_COLUMNS:
+            if (name, col) in TIMING_COLUMNS | NEW_COLUMNS:
                 continue
             values = np.asarray(tables[name][col])
             h.update(f"{name}.{col}:{values.shape}:".encode())
@@ -101,7 +103,8 @@ def tables_digest(tables: dict[str, dict[str, Any]]) -> str:
 @pytest.fixture(scope="module")
 def pinned_params() -> Parameters:
     """6 drones, 12 parcels on the 6 × 6 grid, seed 7, random β, the dispersed demand model
-    (the default when the values were pinned)."""
+    and the cluster and replan rules of the time (the defaults when the values were
+    pinned: every drone clusters, merges chunked by 3, the older centralized rule)."""
     return Parameters().replace(
         **{
             "seed": 7,
@@ -112,6 +115,9 @@ def pinned_params() -> Parameters:
             "demand.min_trip_m": 1000.0,
             "demand.max_trip_m": 1500.0,
             "information.beta": "random",
+            "simulation.cluster_members": "all",
+            "simulation.decentralized_chunk_size": 3,
+            "simulation.centralized_replan": "pickup-delivering",
         }
     )
 
@@ -126,3 +132,4 @@ def test_pinned_metrics_and_logs(grid6: RoadNetwork, pinned_params: Parameters, 
     assert res.metrics["invariant_violations"] == 0
     assert res.metrics["fallbacks"] == {}
     assert tables_digest(res.tables) == digest
+    assert set(res.tables["parcels"]["refused"]) == {0}

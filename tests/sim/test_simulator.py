@@ -53,7 +53,8 @@ def test_one_parcel_on_a_line_is_hand_checked(tmp_path: Path, line4: RoadNetwork
     assert m["aoi_pct"] == pytest.approx(100.0 * (25.0 + 12.5 + 0.0) / 3 / t_end)
     assert m["delivery_delay_pct"] == pytest.approx(0.0, abs=1e-9)
     assert m["min_battery_pct"] == pytest.approx(b0 - 1.68 / 60 * t_end)
-    assert m["planner_calls"] == (0 if strategy == "shortest" else 1)
+    # Centralized: the solo plan, then the joint replan of the one delivering drone.
+    assert m["planner_calls"] == {"shortest": 0, "centralized": 2}.get(strategy, 1)
     assert m["parcels_delivered"] == 1 and not m["horizon_cap_hit"]
     kinds = list(r.tables["events"]["kind"])
     assert kinds[0] == "order" and kinds[-1] == "delivery" and "pickup" in kinds
@@ -119,7 +120,9 @@ def test_small_scenario_all_strategies(grid6: RoadNetwork, small_params: Paramet
             o >= b - 1e-9 for o, b in zip(calls["objective"], calls["objective_shortest"], strict=True)
         )
     assert res["distributed"].metrics["delivery_delay_pct"] > 0.0  # detours were flown
-    assert set(res["centralized"].tables["planner_calls"]["trigger"]) == {"centralized"}
+    # Centralized: one solo call per pickup, then the joint replans.
+    central = list(res["centralized"].tables["planner_calls"]["trigger"])
+    assert set(central) == {"pickup", "centralized"} and central.count("pickup") == 5
     # Paired runs: the same fleet and the same orders for every strategy.
     for name in ("drones",):
         first = res["shortest"].tables[name]

@@ -58,7 +58,13 @@ def test_paper_strategies_decide_as_documented() -> None:
     assert Decentralized().at_pickup(2, [0, 2]) == Replan((2,), "pickup", "own")
     assert Decentralized().at_merge([0, 1, 2], [0, 2]) == Replan((0, 2), "merge", "own")
     assert Decentralized().at_merge([0, 1], []) is None
-    assert Centralized().at_pickup(2, [0, 2, 5]) == Replan((2, 0, 5), "centralized", "true")
+    assert Decentralized(chunk_size=2).at_merge([0, 1, 2], [0, 2]) == Replan((0, 2), "merge", "own", 2)
+    assert Centralized().at_pickup(5, [2, 0, 5]) == (
+        Replan((5,), "pickup", "true"),
+        Replan((0, 2, 5), "centralized", "true", 3),
+    )
+    old = Centralized(chunk_size=3, rule="pickup-delivering")
+    assert old.at_pickup(2, [0, 2, 5]) == Replan((2, 0, 5), "centralized", "true", 3)
     assert [make_strategy(s).communicates for s in STRATEGIES] == [False, False, True, False]
 
 

@@ -65,13 +65,14 @@ def metrics_from_logs(
     parcels, drones = tables["parcels"], tables["drones"]
     delivered_s = np.asarray(parcels["delivered_s"], dtype=np.float64)
     delivered = np.isfinite(delivered_s)
+    refused = np.asarray(parcels["refused"], dtype=np.int64) != 0
     if capped is None:
-        capped = not bool(delivered.all())
+        capped = not bool((delivered | refused).all())
     if end_s is None:
         if capped:
             end_s = float(params.simulation.horizon_cap_s)
         else:
-            end_s = float(delivered_s.max()) if delivered_s.size else 0.0
+            end_s = float(np.max(np.where(delivered, delivered_s, 0.0), initial=0.0))
 
     # Sequential sum in recording order, as the run adds its scans.
     total = 0.0
@@ -79,10 +80,15 @@ def metrics_from_logs(
         total += float(g)
     last = np.zeros(network.n_segments)
     seg = np.asarray(traj["segment"], dtype=np.int64)
+    t_end = np.asarray(traj["t_end_s"], dtype=np.float64)
+    if params.simulation.scan_legs != "all":
+        # Only delivery legs scan: the other arcs flown visit nothing.
+        scanned = np.asarray(traj["leg"]) == "deliver"
+        seg, t_end = seg[scanned], t_end[scanned]
     if seg.size:
         # The last scan of each segment sets its last-visit time.
         rev_seg, rev_at = np.unique(seg[::-1], return_index=True)
-        last[rev_seg] = np.asarray(traj["t_end_s"], dtype=np.float64)[::-1][rev_at]
+        last[rev_seg] = t_end[::-1][rev_at]
 
     delay = np.asarray(parcels["delay_pct"], dtype=np.float64)
     sp = network.shortest_paths
@@ -111,6 +117,7 @@ def metrics_from_logs(
         "planner_calls": len(cpu),
         "cpu_s_per_call": float(np.mean(cpu)) if cpu else 0.0,
         "parcels_delivered": int(delivered.sum()),
+        "parcels_refused": int(refused.sum()),
         "horizon_s": float(end_s),
         "horizon_cap_hit": bool(capped),
         "fallbacks": dict(sorted(fallbacks.items())),

@@ -86,13 +86,18 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
     cpu = _call_cpu(d, version, calls)
 
     delivered = np.isfinite(parcels["delivered_s"])
-    capped = not bool(delivered.all())
-    t_end = params.simulation.horizon_cap_s if capped else float(parcels["delivered_s"].max())
+    refused = np.asarray(parcels["refused"], dtype=np.int64) != 0
+    capped = not bool((delivered | refused).all())
+    done_s = np.where(delivered, parcels["delivered_s"], 0.0)
+    t_end = params.simulation.horizon_cap_s if capped else float(np.max(done_s, initial=0.0))
 
     last = np.zeros(net.n_segments)
     rate, r_max = info.beta * info.length_m, info.r_max
     total = 0.0
-    for seg, t in zip(traj["segment"], traj["t_end_s"], strict=True):
+    scans = params.simulation.scan_legs == "all"
+    for seg, t, leg in zip(traj["segment"], traj["t_end_s"], traj["leg"], strict=True):
+        if not (scans or leg == "deliver"):
+            continue
         total += min(rate[seg] * max(t - last[seg], 0.0), r_max[seg])
         last[seg] = t
 
@@ -127,6 +132,7 @@ def recompute_metrics(run_strategy_dir: str | Path, *, network: RoadNetwork | No
         "planner_calls": len(calls),
         "cpu_s_per_call": float(cpu.mean()) if cpu.size else 0.0,
         "parcels_delivered": int(delivered.sum()),
+        "parcels_refused": int(refused.sum()),
         "horizon_s": float(t_end),
         "horizon_cap_hit": capped,
         "fallbacks": dict(sorted(reasons.items())),

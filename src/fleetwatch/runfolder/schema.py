@@ -121,6 +121,7 @@ TABLES: dict[str, tuple[Column, ...]] = {
         ("shortest_s", "f", "s", "shortest pickup-to-destination flight time"),
         ("flown_s", "f", "s", "delivery minus pickup time, NaN if not delivered"),
         ("delay_pct", "f", "%", "100 (flown - shortest) / shortest, NaN if not delivered"),
+        ("refused", "i", "", "1 if refused at release (no drone could ever fly it), else 0"),
     ),
     "drones": _t(
         ("drone", "i", "", "drone id"),
@@ -142,6 +143,7 @@ METRIC_LABELS: dict[str, str] = {
     "planner_calls": "Total planner calls",
     "cpu_s_per_call": "Avg. CPU time (s)",
     "parcels_delivered": "Parcels delivered",
+    "parcels_refused": "Parcels refused",
     "horizon_s": "Horizon (s)",
     "horizon_cap_hit": "Horizon cap hit",
     "fallbacks": "Fallbacks",

@@ -29,6 +29,7 @@ TABLE_COLUMNS = ("Method", *(METRIC_LABELS[k] for k in TABLE1_KEYS))
 
 FACT_KEYS = (
     "parcels_delivered",
+    "parcels_refused",
     "horizon_s",
     "largest_cluster",
     "min_battery_pct",
@@ -89,6 +90,7 @@ def _fact_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
             [
                 display_name(s),
                 f"{int(m['parcels_delivered'])}",
+                f"{int(m.get('parcels_refused', 0))}",
                 f"{m['horizon_s']:.1f}{cap}",
                 f"{int(m['largest_cluster'])}",
                 f"{m['min_battery_pct']:.2f}",

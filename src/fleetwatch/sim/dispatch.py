@@ -19,8 +19,15 @@ Rules (``simulation.dispatch``):
 - ``fifo``: drones in index order each take the earliest-released feasible parcel.
 
 An available drone left without a parcel while feasible-for-nobody parcels wait
-flies to the nearest station and charges to full, unless it is already full (then no
-charge could help and it waits). With no parcel waiting at all it waits where it is.
+flies to the nearest station and charges to full, unless it is already full. With no
+parcel waiting at all it waits where it is.
+
+A full drone may still be short of an order far from it, and a drone that charged at
+the station nearest *itself* may be full and short as well: the order would wait for
+ever. :func:`charge_for_waiting` covers that case: for every waiting order that no
+drone charging (or flying to a station) will be able to take once full, the free
+drone nearest the station next to the order's origin flies there and charges; from
+there a full drone can fly every flyable order (``fleetwatch.sim.feasibility``).
 """
 
 from __future__ import annotations
@@ -30,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["DispatchDecision", "assign"]
+__all__ = ["DispatchDecision", "assign", "charge_for_waiting"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -125,3 +132,54 @@ def assign(
             if battery_pct[i_free] < FULL_PCT:
                 to_charge.append(int(drones[i_free]))
     return DispatchDecision(pairs, to_charge)
+
+
+def charge_for_waiting(
+    free: IntArray,
+    free_to_target_m: FloatArray,
+    bound_to_origin_m: FloatArray,
+    target_to_origin_m: FloatArray,
+    need_pct_after_pickup: FloatArray,
+    targets: IntArray,
+    pct_per_m: float,
+) -> list[tuple[int, int]]:
+    """Free drones to send to charge for waiting orders no charging drone covers.
+
+    Parameters
+    ----------
+    free
+        Free (idle, unassigned) drone indices.
+    free_to_target_m
+        ``(len(free), n_waiting)`` distances from each free drone to the station next
+        to each waiting order's origin.
+    bound_to_origin_m
+        ``(n_charging, n_waiting)`` distances from the station of each drone charging or
+        flying to charge to each waiting order's origin.
+    target_to_origin_m
+        ``(n_waiting, n_waiting)`` distances from each order's station to each origin.
+    need_pct_after_pickup
+        Battery each waiting order needs from its origin on (as in :func:`assign`).
+    targets
+        The station next to each waiting order's origin (node indices).
+    pct_per_m
+        Battery percent per metre flown.
+
+    Returns
+    -------
+    list of tuple
+        ``(drone, station)`` pairs; waiting orders are served in release order, each by
+        the free drone nearest its station (ties: lower drone position).
+    """
+    need = need_pct_after_pickup[None, :]
+    covered = np.any(bound_to_origin_m * pct_per_m + need <= 100.0 + 1e-12, axis=0)
+    reach = target_to_origin_m * pct_per_m + need <= 100.0 + 1e-12
+    left = np.ones(free.size, dtype=bool)
+    out: list[tuple[int, int]] = []
+    for j in range(targets.size):
+        if covered[j] or not reach[j, j] or not left.any():
+            continue
+        i = int(np.argmin(np.where(left, free_to_target_m[:, j], np.inf)))
+        left[i] = False
+        out.append((int(free[i]), int(targets[j])))
+        covered |= reach[j]
+    return out

@@ -91,19 +91,21 @@ class Replanner:
         budget = float(min(detour, battery))
         return j, DroneTask(drone_id=k, origin=origin, destination=dest, offset_s=dt, budget_s=budget)
 
-    def plan(self, clusters: Sequence[tuple[Sequence[int], FloatArray]], t: float) -> list[list[Chunk]]:
+    def plan(self, clusters: Sequence[tuple[Sequence[int], FloatArray, int]], t: float) -> list[list[Chunk]]:
         """Plan each cluster's drones jointly, in chunks (later chunks see earlier
         chunks' visits).
+
+        Each cluster is ``(members, belief, chunk_size)``; ``chunk_size`` 0 plans all
+        its members in one call.
 
         Pure with respect to the simulation state (reads it, changes nothing): the
         clusters triggered at one instant — disjoint drones, their own beliefs — are
         planned independently (in parallel with ``simulation.planner_workers`` > 1) and
         applied afterwards in cluster order, with results identical to a serial run.
         """
-        size = self.params.simulation.chunk_size
         chunked = [
             (chunks([(k, jt) for k in members if (jt := self.task(k, t)) is not None], size), belief)
-            for members, belief in clusters
+            for members, belief, size in clusters
         ]
         jobs = [([[task for _, (_, task) in ch] for ch in cks], belief) for cks, belief in chunked]
         planned = self.planner.plan_many(t, jobs)
@@ -137,6 +139,8 @@ class Replanner:
                 if problem is not None:
                     self.violation(problem)
 
-    def replan(self, members: Sequence[int], belief: FloatArray, trigger: str, t: float) -> None:
-        """Plan and fly one group of drones now."""
-        self.apply(self.plan([(members, belief)], t)[0], trigger, t)
+    def replan(
+        self, members: Sequence[int], belief: FloatArray, trigger: str, t: float, chunk_size: int = 0
+    ) -> None:
+        """Plan and fly one group of drones now (``chunk_size`` 0: one call)."""
+        self.apply(self.plan([(members, belief, chunk_size)], t)[0], trigger, t)

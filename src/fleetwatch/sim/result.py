@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from fleetwatch.sim.state import DELIVERED, ParcelState
+from fleetwatch.sim.state import DELIVERED, REFUSED, ParcelState
 
 __all__ = ["StrategyResult", "parcel_outcomes"]
 
@@ -44,7 +44,7 @@ class StrategyResult:
 
 
 def parcel_outcomes(parcels: ParcelState, speed_mps: float) -> dict[str, list[Any]]:
-    """The outcome columns of the ``parcels`` table (``drone`` … ``delay_pct``)."""
+    """The outcome columns of the ``parcels`` table (``drone`` … ``refused``)."""
     delivered = parcels.status == DELIVERED
     short_s = parcels.short_m / speed_mps
     flown = parcels.delivered_s - parcels.pickup_s
@@ -56,6 +56,7 @@ def parcel_outcomes(parcels: ParcelState, speed_mps: float) -> dict[str, list[An
         "shortest_s": short_s.tolist(),
         "flown_s": np.where(delivered, flown, np.nan).tolist(),
         "delay_pct": delay.tolist(),
+        "refused": (parcels.status == REFUSED).astype(np.int64).tolist(),
     }
 
 

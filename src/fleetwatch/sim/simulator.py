@@ -34,7 +34,8 @@ from fleetwatch.planner.validate import BUDGET_TOL_S
 from fleetwatch.runfolder.metrics import metrics_from_logs
 from fleetwatch.sim.clusters import clusters_and_joins, components
 from fleetwatch.sim.demand import make_orders
-from fleetwatch.sim.dispatch import assign
+from fleetwatch.sim.dispatch import DispatchDecision, assign, charge_for_waiting
+from fleetwatch.sim.feasibility import check_run_feasible, order_energy
 from fleetwatch.sim.fleet import FleetStart, charging_stations, flight_pct, flight_pct_per_m, initial_fleet
 from fleetwatch.sim.parallel import ClusterPlanner
 from fleetwatch.sim.recorder import Recorder
@@ -49,6 +50,7 @@ from fleetwatch.sim.state import (
     LEG_NAMES,
     PICKED,
     PICKUP,
+    REFUSED,
     TO_CHARGE,
     WAITING,
     FleetState,
@@ -110,7 +112,7 @@ def simulate(
     -------
     StrategyResult
     """
-    strat = make_strategy(strategy)
+    strat = make_strategy(strategy, params.simulation)
     net = network if network is not None else load_network(params.network)
     inf = info if info is not None else information_for(net, params)
     opts = planner if planner is not None else params.planner
@@ -121,13 +123,14 @@ def simulate(
     fleet = initial_fleet(net, params.fleet, fleet_rng)
     orders = make_orders(net, params.demand, demand_rng)
     stations = Stations(net, charging_stations(net, params.fleet))
+    energy = order_energy(net, params, orders, stations.nodes)
+    check_run_feasible(energy)
+    parcel_state = ParcelState(net, orders, stations, params, flyable=energy.flyable)
     cluster_planner = ClusterPlanner(
         net, inf, opts, params.fleet.speed_mps, params.simulation.planner_workers, seed=params.seed
     )
     try:
-        sim = _Sim(
-            params, strat, inf, fleet, ParcelState(net, orders, stations, params), stations, cluster_planner
-        )
+        sim = _Sim(params, strat, inf, fleet, parcel_state, stations, cluster_planner)
         sim.strict = strict
         return sim.run(progress)
     finally:
@@ -163,6 +166,7 @@ class _Sim:
         self.strict = strict
         self.t = 0.0
         self.n_delivered = 0
+        self.n_refused = 0
         self.violations: list[str] = []
         self.prev_labels = np.arange(self.fleet.n, dtype=np.int64)
 
@@ -200,8 +204,10 @@ class _Sim:
         from_node, arc, t0, t1 = fleet.finish_arc(k)
         seg = arc // 2
         fleet.battery[k] -= flight_pct(t1 - t0, self.params.fleet)
-        gain = float(self.info.reward_at(seg, t1, fleet.true_last))
-        fleet.scan(k, seg, t1)
+        gain = 0.0
+        if self.params.simulation.scan_legs == "all" or fleet.mode[k] == DELIVER:
+            gain = float(self.info.reward_at(seg, t1, fleet.true_last))
+            fleet.scan(k, seg, t1)
         b = float(fleet.battery[k])
         if b < -1e-9:
             self._violation(f"drone {k}: battery {b:.4f} % below 0")
@@ -216,7 +222,7 @@ class _Sim:
     def _replan(self, decision: Replan, drone: int = -1, parcel: int = -1, node: int = -1) -> None:
         members = list(decision.members)
         self._event("replan", drone, parcel, node, ";".join(map(str, members)))
-        self.replanner.replan(members, self._belief(decision), decision.trigger, self.t)
+        self.replanner.replan(members, self._belief(decision), decision.trigger, self.t, decision.chunk_size)
 
     def _belief(self, decision: Replan) -> FloatArray:
         fleet = self.fleet
@@ -237,7 +243,9 @@ class _Sim:
         if decision is None:
             self._fly(k, 0, self.network.shortest_paths.path(node, int(parcels.orders.destination[p])))
             return
-        self._replan(decision, k, p, node)
+        # Several replans run one after the other, each on the routes the previous set.
+        for d in (decision,) if isinstance(decision, Replan) else decision:
+            self._replan(d, k, p, node)
 
     def _deliver(self, k: int) -> None:
         fleet, parcels = self.fleet, self.parcels
@@ -294,13 +302,48 @@ class _Sim:
             if not self._start_leg(k, PICKUP, int(origin[p])):
                 self._pickup(k)
         for k in dec.to_charge:
-            if not self._start_leg(k, TO_CHARGE, int(self.stations.nearest[fleet.node[k]])):
-                self._start_charge(k)
+            self._go_charge(k, int(self.stations.nearest[fleet.node[k]]))
+        self._charge_for_waiting(dec)
+
+    def _go_charge(self, k: int, station: int) -> None:
+        if not self._start_leg(k, TO_CHARGE, station):
+            self._start_charge(k)
+
+    def _charge_for_waiting(self, dec: DispatchDecision) -> None:
+        """Send a free drone to charge for each waiting order no charging drone can take.
+
+        A drone that charges to full at the station nearest its position may still be
+        short of an order far from it: the order waits for ever while the drone idles
+        full. An order is covered when a drone charging (or on its way to a station,
+        just sent included) will be able to take it once full from that station;
+        otherwise the free drone nearest the station next to the order's origin goes
+        there (from that station a full drone can fly any flyable order).
+        """
+        fleet, parcels, st = self.fleet, self.parcels, self.stations
+        waiting = np.flatnonzero(parcels.status == WAITING)
+        free = np.flatnonzero(fleet.mode == IDLE)
+        if waiting.size == 0 or free.size == 0:
+            return
+        sp = self.network.shortest_paths
+        origin = parcels.orders.origin[waiting]
+        targets = st.nearest[origin]
+        charging = np.flatnonzero((fleet.mode == TO_CHARGE) | (fleet.mode == CHARGING))
+        bound = np.array([int(fleet.route[int(k)][-1]) for k in charging], dtype=np.int64)
+        for k, station in charge_for_waiting(
+            free,
+            sp.rows_m(fleet.node[free])[:, targets],
+            sp.rows_m(bound)[:, origin] if bound.size else np.empty((0, waiting.size)),
+            sp.rows_m(targets)[:, origin],
+            parcels.need_after_pickup[waiting],
+            targets,
+            flight_pct_per_m(self.params.fleet),
+        ):
+            self._go_charge(k, station)
 
     # Communication.
     def _communicate(self) -> None:
         fleet = self.fleet
-        labels = components(fleet.positions(self.t), self.params.planning.comm_range_m)
+        labels = self._labels()
         # A cluster triggers when two of its members were apart at the previous tick.
         clusters, joined = clusters_and_joins(labels, self.prev_labels)
         # Members keep syncing while in range (free: only a belief exchange).
@@ -316,11 +359,44 @@ class _Sim:
                 decisions.append(decision)
         # Plan every triggered cluster first, then apply in cluster order: the clusters
         # are independent, so this is the serial order a parallel map must reproduce.
-        planned = self.replanner.plan([(d.members, self._belief(d)) for d in decisions], self.t)
+        planned = self.replanner.plan([(d.members, self._belief(d), d.chunk_size) for d in decisions], self.t)
         for d, chunks in zip(decisions, planned, strict=True):
             self._event("replan", -1, -1, -1, ";".join(map(str, d.members)))
             self.replanner.apply(chunks, d.trigger, self.t)
         self.prev_labels = labels
+
+    def _labels(self) -> IntArray:
+        """Cluster label per drone; drones that are not cluster members stay alone.
+
+        With ``simulation.cluster_members = "delivering"`` (paper III) only drones
+        carrying a parcel link: the others neither relay, merge beliefs nor trigger.
+        """
+        fleet = self.fleet
+        positions = fleet.positions(self.t)
+        if self.params.simulation.cluster_members == "all":
+            return components(positions, self.params.planning.comm_range_m)
+        members = np.flatnonzero(fleet.mode == DELIVER)
+        # Non-members get labels of their own, above every member cluster's.
+        labels = np.arange(fleet.n, dtype=np.int64) + fleet.n
+        labels[members] = components(positions[members], self.params.planning.comm_range_m)
+        return labels
+
+    def _release(self, next_order: int, t: float) -> int:
+        """Release the orders due by ``t`` (refusing the unflyable); the next order's index."""
+        parcels = self.parcels
+        release = parcels.orders.release_s
+        while next_order < parcels.n and release[next_order] <= t:
+            node = int(parcels.orders.origin[next_order])
+            self._event("order", -1, next_order, node)
+            if parcels.flyable[next_order]:
+                parcels.status[next_order] = WAITING
+            else:
+                # No drone could ever fly it: refused now rather than waited for.
+                parcels.status[next_order] = REFUSED
+                self._event("refused", -1, next_order, node)
+                self.n_refused += 1
+            next_order += 1
+        return next_order
 
     # The loop.
     def _step(self, t: float) -> list[int]:
@@ -368,7 +444,7 @@ class _Sim:
             disable=not progress,
             leave=False,
         )
-        while self.n_delivered < n_parcels:
+        while self.n_delivered + self.n_refused < n_parcels:
             t_drone = float(self.fleet.next_t.min()) if self.fleet.n else np.inf
             t_order = float(release[next_order]) if next_order < n_parcels else np.inf
             t_tick = n_tick * sp.comm_tick_s if comm else np.inf
@@ -379,16 +455,14 @@ class _Sim:
                 break
             if not (np.isfinite(t_drone) or np.isfinite(t_order)):
                 # Nobody flies or charges and no order is due: ticks cannot change that.
-                self._violation(f"run stalled with {n_parcels - self.n_delivered} parcels undelivered")
+                left = n_parcels - self.n_delivered - self.n_refused
+                self._violation(f"run stalled with {left} parcels undelivered")
                 break
             if t < self.t:
                 self._violation(f"time ran backwards from {self.t} to {t}")
             self.t = t
             bar.update(self._finish_legs(self._step(t)))
-            while next_order < n_parcels and release[next_order] <= t:
-                self.parcels.status[next_order] = WAITING
-                self._event("order", -1, next_order, int(self.parcels.orders.origin[next_order]))
-                next_order += 1
+            next_order = self._release(next_order, t)
             self._dispatch()
             if comm and t >= t_tick:
                 self._communicate()
@@ -397,7 +471,8 @@ class _Sim:
         return self._result(capped, time.perf_counter() - wall0)
 
     def _result(self, capped: bool, wall_s: float) -> StrategyResult:
-        if not capped and np.any(self.parcels.status != DELIVERED) and not self.violations:
+        done = (self.parcels.status == DELIVERED) | (self.parcels.status == REFUSED)
+        if not capped and not done.all() and not self.violations:
             self._violation("run ended with parcels not delivered")
         outcomes = parcel_outcomes(self.parcels, self.params.fleet.speed_mps)
         tables = self.recorder.all_tables(self.parcels.orders, self.start, outcomes)

@@ -29,6 +29,7 @@ __all__ = [
     "LEG_NAMES",
     "PICKED",
     "PICKUP",
+    "REFUSED",
     "TO_CHARGE",
     "UNRELEASED",
     "WAITING",
@@ -44,8 +45,8 @@ FloatArray = npt.NDArray[np.float64]
 IDLE, PICKUP, DELIVER, TO_CHARGE, CHARGING = range(5)
 LEG_NAMES = {PICKUP: "pickup", DELIVER: "deliver", TO_CHARGE: "charge"}
 """The ``leg`` column of the trajectory log per flying mode."""
-# Parcel states.
-UNRELEASED, WAITING, ASSIGNED, PICKED, DELIVERED = range(5)
+# Parcel states; REFUSED: released, but no drone could ever fly it (never waited for).
+UNRELEASED, WAITING, ASSIGNED, PICKED, DELIVERED, REFUSED = range(6)
 
 
 class Stations:
@@ -63,9 +64,19 @@ class ParcelState:
 
     ``budget_m = (1 + α)·d(O, D)`` and ``budget_s = budget_m / speed`` are the detour
     budget of each parcel (paper II-C), computed once here for the whole run.
+    ``flyable`` marks the orders a drone on a full battery can fly
+    (:func:`fleetwatch.sim.feasibility.order_energy`; default: all); the others are
+    refused when released.
     """
 
-    def __init__(self, network: RoadNetwork, orders: Orders, stations: Stations, params: Parameters) -> None:
+    def __init__(
+        self,
+        network: RoadNetwork,
+        orders: Orders,
+        stations: Stations,
+        params: Parameters,
+        flyable: npt.NDArray[np.bool_] | None = None,
+    ) -> None:
         sp = network.shortest_paths
         self.orders = orders
         self.n = orders.n
@@ -79,6 +90,7 @@ class ParcelState:
             flight_pct_per_m(params.fleet) * (self.budget_m + stations.dist_m[orders.destination])
             + params.simulation.reserve_margin_pct
         )
+        self.flyable = np.ones(self.n, dtype=bool) if flyable is None else np.asarray(flyable, dtype=bool)
         self.status = np.full(self.n, UNRELEASED, dtype=np.int64)
         self.drone = np.full(self.n, -1, dtype=np.int64)
         self.pickup_s = np.full(self.n, np.nan)

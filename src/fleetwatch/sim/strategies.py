@@ -7,7 +7,8 @@ A strategy decides four things, and nothing else (the event loop in
   communication tick links the drones within ``R_c``, merges the beliefs of each
   cluster, and calls :meth:`Strategy.at_merge` for every cluster that gained a member;
 - **what happens at a pickup** (:meth:`Strategy.at_pickup`): fly the shortest path
-  (``None``) or replan a group of drones together (a :class:`Replan`);
+  (``None``) or replan groups of drones (a :class:`Replan`, or several applied in
+  order);
 - **whom to plan together** on a merge (:meth:`Strategy.at_merge`);
 - **which belief the planner uses** (:attr:`Replan.belief`): the first member's own
   belief (``"own"``; after a merge all members of a cluster hold the same one) or the
@@ -20,10 +21,17 @@ The four strategies:
   only); no exchange.
 - ``decentralized`` (the proposed method, Algorithm 1): plans alone at pickup; drones
   within ``R_c`` merge beliefs every communication tick; a cluster that gains a member
-  replans its delivering members jointly, in chunks of at most ``chunk_size``.
+  replans its delivering members jointly in one planner call
+  (``simulation.decentralized_chunk_size`` > 0 cuts it into chunks of that size).
 - ``centralized``: infinite range; one belief equal to the true global last-visit
-  state; every pickup replans the whole delivering fleet in chunks of at most
-  ``chunk_size``.
+  state. At every pickup (``simulation.centralized_replan = "paper"``) the new drone
+  first gets its solo plan, then every delivering drone (the new one included) is
+  replanned jointly in chunks of at most ``simulation.chunk_size``, by drone id;
+  ``"pickup-delivering"`` is the older rule: one chunked replan of the delivering
+  fleet, the new drone first.
+
+Strategies with options have a ``from_params(simulation)`` class method, which
+:func:`make_strategy` uses; others are made with no arguments.
 
 Adding a strategy (``docs/simulation.md``): write a class with the members of
 :class:`Strategy` in a new module and add one line to :data:`STRATEGY_CLASSES`.
@@ -37,7 +45,7 @@ from types import MappingProxyType
 from typing import ClassVar, Literal, Protocol, TypeVar
 
 from fleetwatch._errors import ConfigError
-from fleetwatch.params import STRATEGIES
+from fleetwatch.params import STRATEGIES, SimulationParams
 
 __all__ = [
     "STRATEGIES",
@@ -74,11 +82,14 @@ class Replan:
     belief
         ``"own"``: the belief of ``members[0]``; ``"true"``: the true global last-visit
         state.
+    chunk_size
+        Most drones per planner call; 0: all members in one call.
     """
 
     members: tuple[int, ...]
     trigger: str
     belief: Belief = "own"
+    chunk_size: int = 0
 
 
 class Strategy(Protocol):
@@ -87,8 +98,9 @@ class Strategy(Protocol):
     name: ClassVar[str]
     communicates: ClassVar[bool]
 
-    def at_pickup(self, drone: int, delivering: Sequence[int]) -> Replan | None:
-        """The replan when ``drone`` picks up (``None``: fly the shortest path).
+    def at_pickup(self, drone: int, delivering: Sequence[int]) -> Replan | Sequence[Replan] | None:
+        """The replans when ``drone`` picks up, applied in order (``None``: fly the
+        shortest path).
 
         ``delivering`` lists every drone on a delivery leg, ``drone`` included, by index.
         """
@@ -132,11 +144,25 @@ class Distributed:
         return None
 
 
+@dataclass(frozen=True)
 class Decentralized:
-    """Algorithm 1: plan alone at pickup; clusters that gain a member replan jointly."""
+    """Algorithm 1: plan alone at pickup; clusters that gain a member replan jointly.
+
+    Attributes
+    ----------
+    chunk_size
+        Most drones per merge planner call (0: the whole cluster in one call, as in
+        the paper).
+    """
 
     name: ClassVar[str] = "decentralized"
     communicates: ClassVar[bool] = True
+    chunk_size: int = 0
+
+    @classmethod
+    def from_params(cls, simulation: SimulationParams) -> Decentralized:
+        """The strategy with ``simulation.decentralized_chunk_size``."""
+        return cls(chunk_size=simulation.decentralized_chunk_size)
 
     def at_pickup(self, drone: int, delivering: Sequence[int]) -> Replan | None:
         """Plan the drone alone with its (cluster-merged) belief."""
@@ -144,19 +170,40 @@ class Decentralized:
 
     def at_merge(self, cluster: Sequence[int], delivering: Sequence[int]) -> Replan | None:
         """Replan the cluster's delivering members with the cluster's belief."""
-        return Replan(tuple(delivering), "merge") if delivering else None
+        return Replan(tuple(delivering), "merge", chunk_size=self.chunk_size) if delivering else None
 
 
+@dataclass(frozen=True)
 class Centralized:
-    """Infinite range: every pickup replans the whole delivering fleet, true state."""
+    """Infinite range and the true state: every pickup replans the delivering fleet.
+
+    Attributes
+    ----------
+    chunk_size
+        Most drones per joint planner call.
+    rule
+        ``"paper"``: the new drone's solo plan, then every delivering drone (the new
+        one included) in chunks by drone id; ``"pickup-delivering"``: one chunked
+        replan of the delivering drones, the new one first.
+    """
 
     name: ClassVar[str] = "centralized"
     communicates: ClassVar[bool] = False
+    chunk_size: int = 3
+    rule: str = "paper"
 
-    def at_pickup(self, drone: int, delivering: Sequence[int]) -> Replan | None:
-        """Replan all delivering drones, the new pickup first, with the true state."""
-        others = tuple(k for k in delivering if k != drone)
-        return Replan((drone, *others), "centralized", belief="true")
+    @classmethod
+    def from_params(cls, simulation: SimulationParams) -> Centralized:
+        """The strategy with ``simulation.chunk_size`` and ``simulation.centralized_replan``."""
+        return cls(chunk_size=simulation.chunk_size, rule=simulation.centralized_replan)
+
+    def at_pickup(self, drone: int, delivering: Sequence[int]) -> Replan | Sequence[Replan]:
+        """The new drone's solo plan and the joint replan (or the older single replan)."""
+        if self.rule == "pickup-delivering":
+            others = tuple(k for k in delivering if k != drone)
+            return Replan((drone, *others), "centralized", belief="true", chunk_size=self.chunk_size)
+        joint = Replan(tuple(sorted(delivering)), "centralized", belief="true", chunk_size=self.chunk_size)
+        return (Replan((drone,), "pickup", belief="true"), joint)
 
     def at_merge(self, cluster: Sequence[int], delivering: Sequence[int]) -> Replan | None:
         """Never called (the fleet is one cluster by construction)."""
@@ -186,11 +233,22 @@ def check_strategy(strategy: str) -> str:
     return strategy
 
 
-def make_strategy(strategy: str) -> Strategy:
-    """A new strategy object for a registered name (one-line error otherwise)."""
-    return STRATEGY_CLASSES[check_strategy(strategy)]()
+def make_strategy(strategy: str, simulation: SimulationParams | None = None) -> Strategy:
+    """A new strategy object for a registered name (one-line error otherwise).
+
+    A class with a ``from_params`` class method gets its options from ``simulation``
+    (default: the defaults of :class:`~fleetwatch.params.SimulationParams`).
+    """
+    cls = STRATEGY_CLASSES[check_strategy(strategy)]
+    from_params = getattr(cls, "from_params", None)
+    if from_params is None:
+        return cls()
+    made: Strategy = from_params(simulation if simulation is not None else SimulationParams())
+    return made
 
 
 def chunks(items: Sequence[T], size: int) -> list[list[T]]:
-    """Split ``items`` into consecutive chunks of at most ``size`` (order kept)."""
+    """Split ``items`` into consecutive chunks of at most ``size`` (order kept; 0: one chunk)."""
+    if size <= 0:
+        return [list(items)] if items else []
     return [list(items[i : i + size]) for i in range(0, len(items), size)]
