@@ -148,11 +148,6 @@ def test_run_with_planner_pool_interrupted(tmp_path: Path, sig: signal.Signals, 
 
 @pytest.mark.slow
 @needs_proc
-@pytest.mark.xfail(
-    strict=True,
-    reason="a terminal's Ctrl-C also reaches the planner pool's workers, which print a "
-    "KeyboardInterrupt traceback until sim.parallel's worker initializer ignores SIGINT",
-)
 def test_run_with_planner_pool_ctrl_c_from_terminal(tmp_path: Path) -> None:
     """SIGINT to the whole process group (a terminal's Ctrl-C) with the planner pool running:
     one line only, exit 130, the old run folder unchanged."""

@@ -26,7 +26,14 @@ examples:
 Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
 runs/seed0-20260101-120000. Command-line options override the config file.
 See docs/simulation.md for the model, the metrics and the run-folder layout.
+
+Exit codes: 0 success; 3 a strategy's run broke an invariant of the simulation (one
+line per failed strategy; the run folder is still written, marked "status": "failed");
+2 a user error; 1 an internal error; 130 / 143 interrupted.
 """
+
+EXIT_INVARIANT_VIOLATION = 3
+"""Exit code of a run in which a strategy broke an invariant of the simulation."""
 
 
 def register(subparsers: Any) -> None:
@@ -98,11 +105,14 @@ def run(args: argparse.Namespace) -> int:
     with staged_dir(out) as tmp:
         result = run_strategies(params, out_dir=tmp, progress=progress)
     print(result.table)
+    failed = [s for s, m in result.metrics.items() if m["invariant_violations"]]
+    for s in failed:
+        n = result.metrics[s]["invariant_violations"]
+        print(
+            f"fleetwatch: error: strategy {s} failed: {n} invariant violation(s); "
+            f"see {out / s / 'violations.txt'}",
+            file=sys.stderr,
+        )
     if not args.quiet:
-        bad = {s: m["invariant_violations"] for s, m in result.metrics.items() if m["invariant_violations"]}
-        if bad:
-            print(
-                f"warning: invariant violations {bad}; see violations.txt in the run folder", file=sys.stderr
-            )
         print(f"\nrun folder: {out}  ({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
-    return 0
+    return EXIT_INVARIANT_VIOLATION if failed else 0

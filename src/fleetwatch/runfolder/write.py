@@ -123,7 +123,12 @@ def write_run(out_dir: str | Path, params: Parameters, results: Mapping[str, Str
 
     d = Path(out_dir)
     d.mkdir(parents=True, exist_ok=True)
-    (d / "runfolder.json").write_text(_json({"format_version": FORMAT_VERSION}), encoding="utf-8")
+    # A run in which a strategy broke an invariant is still written, marked failed.
+    broken = {s: list(r.violations) for s, r in results.items() if r.violations}
+    marker: dict[str, Any] = {"format_version": FORMAT_VERSION, "status": "failed" if broken else "ok"}
+    if broken:
+        marker["violations"] = broken
+    (d / "runfolder.json").write_text(_json(marker), encoding="utf-8")
     (d / "config.toml").write_text(params.to_toml(), encoding="utf-8")
     metrics = {s: {k: r.metrics[k] for k in METRIC_KEYS} for s, r in results.items()}
     summary = {

@@ -15,6 +15,7 @@ so a worker plans exactly as the parent would.
 from __future__ import annotations
 
 import multiprocessing
+import signal
 import warnings
 from collections.abc import Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -94,6 +95,9 @@ _WORKER: dict[str, Any] = {}
 def _init_worker(
     network: RoadNetwork, info: InformationModel, opts: PlannerOptions, speed_mps: float, seed: int
 ) -> None:
+    # A terminal's Ctrl-C reaches the whole process group: the parent handles it and
+    # shuts the pool down; a worker would only print a KeyboardInterrupt traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     _WORKER.update(network=network, info=info, opts=opts, speed=speed_mps, seed=seed)
 
 
