@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.spatial import cKDTree
 
-__all__ = ["clusters_and_joins", "components", "groups", "joined", "new_join_clusters"]
+__all__ = ["clusters_and_joins", "components", "groups", "joined", "member_components", "new_join_clusters"]
 
 IntArray = npt.NDArray[np.int64]
 FloatArray = npt.NDArray[np.float64]
@@ -47,6 +47,18 @@ def components(positions: FloatArray, comm_range_m: float) -> IntArray:
     rank = np.empty(n, dtype=np.int64)
     rank[roots] = np.arange(roots.shape[0], dtype=np.int64)
     return rank[parent]
+
+
+def member_components(positions: FloatArray, members: IntArray, comm_range_m: float) -> IntArray:
+    """Component labels when only ``members`` link (paper III: drones carrying a parcel).
+
+    The members get their :func:`components` labels among themselves; every other drone
+    a label of its own (above the members'), so it neither relays nor joins a cluster.
+    """
+    n = positions.shape[0]
+    labels = np.arange(n, dtype=np.int64) + n
+    labels[members] = components(positions[members], comm_range_m)
+    return labels
 
 
 def groups(labels: IntArray) -> list[IntArray]:

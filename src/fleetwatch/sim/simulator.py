@@ -32,7 +32,7 @@ from fleetwatch.params import Parameters
 from fleetwatch.planner import PlannerOptions
 from fleetwatch.planner.validate import BUDGET_TOL_S
 from fleetwatch.runfolder.metrics import metrics_from_logs
-from fleetwatch.sim.clusters import clusters_and_joins, components
+from fleetwatch.sim.clusters import clusters_and_joins, components, member_components
 from fleetwatch.sim.demand import make_orders
 from fleetwatch.sim.dispatch import DispatchDecision, assign, charge_for_waiting
 from fleetwatch.sim.feasibility import check_run_feasible, order_energy
@@ -376,10 +376,7 @@ class _Sim:
         if self.params.simulation.cluster_members == "all":
             return components(positions, self.params.planning.comm_range_m)
         members = np.flatnonzero(fleet.mode == DELIVER)
-        # Non-members get labels of their own, above every member cluster's.
-        labels = np.arange(fleet.n, dtype=np.int64) + fleet.n
-        labels[members] = components(positions[members], self.params.planning.comm_range_m)
-        return labels
+        return member_components(positions, members, self.params.planning.comm_range_m)
 
     def _release(self, next_order: int, t: float) -> int:
         """Release the orders due by ``t`` (refusing the unflyable); the next order's index."""
@@ -449,14 +446,15 @@ class _Sim:
             t_order = float(release[next_order]) if next_order < n_parcels else np.inf
             t_tick = n_tick * sp.comm_tick_s if comm else np.inf
             t = min(t_drone, t_order, t_tick)
+            if not (np.isfinite(t_drone) or np.isfinite(t_order)):
+                # Nobody flies or charges, no order is due and dispatch left the waiting
+                # parcels to nobody: nothing can change, so end now rather than at the cap.
+                left = n_parcels - self.n_delivered - self.n_refused
+                self._violation(f"run stalled with {left} parcels undelivered")
+                break
             if t > sp.horizon_cap_s:
                 capped = True
                 self.t = sp.horizon_cap_s
-                break
-            if not (np.isfinite(t_drone) or np.isfinite(t_order)):
-                # Nobody flies or charges and no order is due: ticks cannot change that.
-                left = n_parcels - self.n_delivered - self.n_refused
-                self._violation(f"run stalled with {left} parcels undelivered")
                 break
             if t < self.t:
                 self._violation(f"time ran backwards from {self.t} to {t}")
