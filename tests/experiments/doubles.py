@@ -37,6 +37,7 @@ def fake_run(params: Parameters, strategy: str) -> dict[str, Any]:
         "planner_calls": params.fleet.n_drones * i,
         "cpu_s_per_call": 0.0,
         "parcels_delivered": params.demand.n_parcels,
+        "parcels_refused": 0,
         "horizon_s": 3600.0,
         "horizon_cap_hit": False,
         "fallbacks": {"time_limit": i} if i else {},

@@ -145,6 +145,7 @@ def _simulate(
                 "shortest_s": shortest_s,
                 "flown_s": t - pick,
                 "delay_pct": 100.0 * ((t - pick) / shortest_s - 1.0),
+                "refused": 0,
             }
         )
         if bat[d] < 45.0:
