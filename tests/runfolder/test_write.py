@@ -58,7 +58,10 @@ def test_run_folder_layout(small_run: tuple[Path, object]) -> None:
     assert summary["strategies"] == list(STRATEGIES)
     assert set(summary["table"]["shortest"]) == set(METRIC_KEYS)
     assert json.loads((out / "stations.json").read_text())["nodes"]
-    assert json.loads((out / "runfolder.json").read_text()) == {"format_version": FORMAT_VERSION}
+    assert json.loads((out / "runfolder.json").read_text()) == {
+        "format_version": FORMAT_VERSION,
+        "status": "ok",
+    }
     assert Parameters.from_toml(out / "config.toml").simulation.strategies == list(STRATEGIES)
     for s in STRATEGIES:
         for name in FILES:
