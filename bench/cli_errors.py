@@ -575,7 +575,7 @@ def render(outcomes: list[Outcome], version: str) -> str:
         "shows the traceback); 130 / 143 interrupted by Ctrl-C (SIGINT) / SIGTERM, one line",
         "`fleetwatch: interrupted`, no half-written output; 3 `fleetwatch run` with a strategy",
         "that broke an invariant of the simulation (one line per failed strategy; the run",
-        "folder is written and marked `\"status\": \"failed\"`, docs/simulation.md).",
+        'folder is written and marked `"status": "failed"`, docs/simulation.md).',
         "",
         f"fleetwatch {version}, {datetime.now(UTC):%Y-%m-%d}: **{len(outcomes)} kinds, {clean} clean**"
         + (f", {len(bad)} not clean (marked **bold** below)." if bad else "."),
