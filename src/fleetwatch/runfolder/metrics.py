@@ -53,7 +53,7 @@ def metrics_from_logs(
     end_s, capped
         Simulated time at which the run stopped and whether the horizon cap stopped
         it. By default they follow from the parcels: the last delivery when all were
-        delivered, else the cap; a run that stalls (an invariant violation) must pass
+        delivered or refused, else the cap; a run that stalls (an invariant violation) must pass
         them.
 
     Returns

@@ -84,7 +84,7 @@ TABLES: dict[str, tuple[Column, ...]] = {
     "events": _t(
         ("time_s", "f", "s", "time of the event"),
         ("drone", "i", "", "drone id, -1 for fleet events"),
-        ("kind", "s", "", "order, pickup, delivery, replan, merge, charge_start, charge_end"),
+        ("kind", "s", "", "order, refused, pickup, delivery, replan, merge, charge_start, charge_end"),
         ("parcel", "i", "", "parcel concerned, -1 if none"),
         ("node", "i", "", "node index, -1 if none"),
         ("cluster", "s", "", "';'-joined drone ids of a merge or replan"),

@@ -8,9 +8,13 @@ Events at the same instant are handled in this order: arc ends (scans, by drone
 index), charge ends, completed legs (pickups plan, deliveries free the drone, station
 arrivals start charging), order releases, dispatch, communication.
 
-A drone scans the segment of each arc it finishes, on every leg, collecting
+A drone scans the segment of each arc it finishes, on every leg
+(``simulation.scan_legs = "delivery"``: on delivery legs only), collecting
 ``min(β ω (t − T^last), R^max)`` with the true global ``T^last`` (then set to ``t``); its
-own belief is updated the same way.
+own belief is updated the same way. Only drones carrying a parcel link into clusters
+(``simulation.cluster_members``). An order no drone could ever fly is refused when
+released; the run ends when every parcel is delivered or refused, or at once when it
+stalls.
 
 The state lives in :mod:`fleetwatch.sim.state`, the logs in
 :mod:`fleetwatch.sim.recorder`, what a strategy decides in
