@@ -33,6 +33,7 @@ def _tables(scans: list[tuple[int, float]], delivered_s: float) -> dict[str, dic
             "pickup_s": [0.0],
             "delivered_s": [delivered_s],
             "delay_pct": [0.0],
+            "refused": [0],
         },
         "drones": {"start_battery_pct": [60.0]},
     }

@@ -86,6 +86,9 @@ class Facts:
     charging_pct_per_min: float
     chunk_size: int
     comm_range_m: float
+    decentralized_chunk_size: int  # 0: one call per cluster, whatever its size
+    cluster_members: str  # "delivering": only drones carrying a parcel link; "all"
+    centralized_replan: str  # "paper": solo plan then chunks; "pickup-delivering": chunks only
     stations: frozenset[int]
     rate: FloatArray  # β ω per segment (units per second)
     r_max: FloatArray
@@ -422,8 +425,17 @@ _TRIGGERS = {
     "shortest": set(),
     "distributed": {"pickup"},
     "decentralized": {"pickup", "merge"},
-    "centralized": {"centralized"},
+    "centralized": {"pickup", "centralized"},
 }
+
+
+def _max_k(f: Facts, trigger: str) -> int:
+    """The most drones one call of ``trigger`` may plan under the run's rules."""
+    if trigger == "pickup":
+        return 1
+    if trigger == "merge":
+        return f.decentralized_chunk_size or 10**9
+    return f.chunk_size
 
 
 def _check_plans(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) -> None:
@@ -464,8 +476,10 @@ def _check_plans(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report) 
         calls["call_id"], calls["time_s"], calls["trigger"], calls["members"], calls["k"], strict=True
     ):
         ids = [int(x) for x in str(members).split(";") if x != ""]
-        if len(ids) != int(kk) or not 1 <= int(kk) <= f.chunk_size:
-            rep.fail(f"call {c}: k = {kk} for members {members!r} (chunk size {f.chunk_size})")
+        if len(ids) != int(kk) or not 1 <= int(kk) <= _max_k(f, str(trigger)):
+            rep.fail(f"call {c}: k = {kk} for members {members!r} (at most {_max_k(f, str(trigger))})")
+        if f.strategy == "centralized" and trigger == "pickup" and f.centralized_replan != "paper":
+            rep.fail(f"call {c}: a solo pickup plan under the {f.centralized_replan!r} rule")
         if trigger == "pickup" and (len(ids) != 1 or (ids[0], float(t_call)) not in pickups):
             rep.fail(f"call {c}: pickup trigger at {t_call} s without a pickup of {members!r}")
         planned = {k for (cc, k, _) in routes if cc == int(c)}
@@ -604,8 +618,15 @@ def _check_merges(cols: dict[str, dict[str, list[Any]]], f: Facts, rep: _Report)
     start = {
         int(k): int(v) for k, v in zip(cols["drones"]["drone"], cols["drones"]["start_node"], strict=True)
     }
+    all_drones = drones
     for t, cluster in merges:
         ids = sorted(int(x) for x in cluster.split(";") if x != "")
+        if f.cluster_members == "delivering":
+            # Only drones carrying a parcel at t link (the paper's cluster rule).
+            drones = [k for k in all_drones if _parcel_at(k, t, cols["parcels"]) is not None]
+            if not set(ids) <= set(drones):
+                rep.fail(f"merge at {t} s of {ids}: a member carries no parcel")
+                continue
         pos = np.vstack([_position(t, rows.get(k, []), tr, f.graph.xy, start[k]) for k in drones])
         d = np.hypot(*(pos[:, None, :] - pos[None, :, :]).transpose(2, 0, 1))
         off = ~np.eye(len(drones), dtype=bool)

@@ -57,6 +57,9 @@ class Case:
     n_stations: int
     chunk_size: int
     dispatch: str
+    cluster_members: str = "delivering"
+    decentralized_chunk_size: int = 0
+    centralized_replan: str = "paper"
 
 
 def _grid_edges(rows: int, cols: int) -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +132,9 @@ def build_params(case: Case, net: RoadNetwork) -> Parameters:
             "simulation.reserve_margin_pct": case.margin_pct,
             "simulation.chunk_size": case.chunk_size,
             "simulation.dispatch": case.dispatch,
+            "simulation.cluster_members": case.cluster_members,
+            "simulation.decentralized_chunk_size": case.decentralized_chunk_size,
+            "simulation.centralized_replan": case.centralized_replan,
             "planner.planner": case.planner,
         }
     )
@@ -171,6 +177,9 @@ def cases(draw: st.DrawFn) -> Case:
         n_stations=draw(st.integers(1, 3)),
         chunk_size=draw(st.integers(1, 3)),
         dispatch=draw(st.sampled_from(["closest", "closest", "fifo"])),
+        cluster_members=draw(st.sampled_from(["delivering", "delivering", "all"])),
+        decentralized_chunk_size=draw(st.sampled_from([0, 0, 2])),
+        centralized_replan=draw(st.sampled_from(["paper", "paper", "pickup-delivering"])),
     )
 
 
@@ -191,6 +200,9 @@ def facts_for(
         consumption_pct_per_min=params.fleet.consumption_pct_per_min,
         charging_pct_per_min=params.fleet.charging_pct_per_min,
         chunk_size=params.simulation.chunk_size,
+        decentralized_chunk_size=params.simulation.decentralized_chunk_size,
+        cluster_members=params.simulation.cluster_members,
+        centralized_replan=params.simulation.centralized_replan,
         comm_range_m=params.planning.comm_range_m,
         stations=frozenset(int(v) for v in np.asarray(stations).ravel()),
         rate=np.asarray(info.beta * info.length_m, dtype=np.float64),

@@ -28,7 +28,14 @@ examples:
 Without --out the run folder is runs/seed<SEED>-<UTC date-time>, e.g.
 runs/seed0-20260101-120000. Command-line options override the config file.
 See docs/simulation.md for the model, the metrics and the run-folder layout.
+
+Exit codes: 0 success; 3 a strategy's run broke an invariant of the simulation (one
+line per failed strategy; the run folder is still written, marked "status": "failed");
+2 a user error; 1 an internal error; 130 / 143 interrupted.
 """
+
+EXIT_INVARIANT_VIOLATION = 3
+"""Exit code of a run in which a strategy broke an invariant of the simulation."""
 
 
 def register(subparsers: Any) -> None:
@@ -129,16 +136,19 @@ def run(args: argparse.Namespace) -> int:
         from fleetwatch.traffic.knowledge import knowledge_text
 
         print("\n" + knowledge_text(knowledge))
+    failed = [s for s, m in result.metrics.items() if m["invariant_violations"]]
+    for s in failed:
+        n = result.metrics[s]["invariant_violations"]
+        print(
+            f"fleetwatch: error: strategy {s} failed: {n} invariant violation(s); "
+            f"see {out / s / 'violations.txt'}",
+            file=sys.stderr,
+        )
     if not args.quiet:
-        bad = {s: m["invariant_violations"] for s, m in result.metrics.items() if m["invariant_violations"]}
-        if bad:
-            print(
-                f"warning: invariant violations {bad}; see violations.txt in the run folder", file=sys.stderr
-            )
         total = time.perf_counter() - t0
         extra = f"; fleet {t_fleet:.1f} s, traffic {total - t_fleet:.1f} s" if traffic else ""
         print(f"\nrun folder: {out}  ({total:.1f} s{extra})", file=sys.stderr)
-    return 0
+    return EXIT_INVARIANT_VIOLATION if failed else 0
 
 
 def _traffic_study(folder: Path, network: Any, spec: str, *, progress: bool) -> dict[str, dict[str, float]]:

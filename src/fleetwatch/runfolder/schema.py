@@ -97,7 +97,7 @@ TABLES: dict[str, tuple[Column, ...]] = {
     "events": _t(
         ("time_s", "f", "s", "time of the event"),
         ("drone", "i", "", "drone id, -1 for fleet events"),
-        ("kind", "s", "", "order, pickup, delivery, replan, merge, charge_start, charge_end"),
+        ("kind", "s", "", "order, refused, pickup, delivery, replan, merge, charge_start, charge_end"),
         ("parcel", "i", "", "parcel concerned, -1 if none"),
         ("node", "i", "", "node index, -1 if none"),
         ("cluster", "s", "", "';'-joined drone ids of a merge or replan"),
@@ -134,6 +134,7 @@ TABLES: dict[str, tuple[Column, ...]] = {
         ("shortest_s", "f", "s", "shortest pickup-to-destination flight time"),
         ("flown_s", "f", "s", "delivery minus pickup time, NaN if not delivered"),
         ("delay_pct", "f", "%", "100 (flown - shortest) / shortest, NaN if not delivered"),
+        ("refused", "i", "", "1 if refused at release (no drone could ever fly it), else 0"),
     ),
     "drones": _t(
         ("drone", "i", "", "drone id"),
@@ -155,6 +156,7 @@ METRIC_LABELS: dict[str, str] = {
     "planner_calls": "Total planner calls",
     "cpu_s_per_call": "Avg. CPU time (s)",
     "parcels_delivered": "Parcels delivered",
+    "parcels_refused": "Parcels refused",
     "horizon_s": "Horizon (s)",
     "horizon_cap_hit": "Horizon cap hit",
     "fallbacks": "Fallbacks",

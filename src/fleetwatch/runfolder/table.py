@@ -51,6 +51,7 @@ OWN_TABLE_COLUMNS = ("Method", METRIC_LABELS["horizon_s"], *TABLE_COLUMNS[1:])
 
 FACT_KEYS = (
     "parcels_delivered",
+    "parcels_refused",
     "horizon_s",
     "largest_cluster",
     "min_battery_pct",
@@ -150,6 +151,7 @@ def _fact_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
             [
                 display_name(s),
                 f"{int(m['parcels_delivered'])}",
+                f"{int(m.get('parcels_refused', 0))}",
                 f"{m['horizon_s']:.1f}{cap}",
                 f"{int(m['largest_cluster'])}",
                 f"{m['min_battery_pct']:.2f}",
