@@ -18,7 +18,7 @@ steps with the overridden :class:`~fleetwatch.planner.FastSettings`); its routes
 validated and re-scored independently, and a mismatch between the planner's objective
 and the re-score is an error. Wall time (``time.perf_counter``) and CPU time
 (``time.process_time``) are taken once around each call; ``--repeat`` calls per
-instance, the fastest kept (the machine is shared).
+instance, the smallest wall and the smallest CPU time kept (the machine is shared).
 """
 
 from __future__ import annotations
@@ -112,8 +112,9 @@ def main(argv: list[str] | None = None) -> int:
             t0, c0 = time.perf_counter(), time.process_time()
             res = _plan_fast(inst, opts, settings)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            if best is None or wall < best["wall"]:
+            if best is None:
                 best = {"wall": wall, "cpu": cpu, "res": res}
+            best["wall"], best["cpu"] = min(best["wall"], wall), min(best["cpu"], cpu)
         assert best is not None
         res = best["res"]
         routes = [np.asarray(r, dtype=np.int64) for r in res.routes]

@@ -302,7 +302,7 @@ def _cand(dr: _Drone, loc: IntArray) -> _Cand:
 
 
 def _plan_drone(
-    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings, factors: tuple[float, ...]
+    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings, factors: tuple[float, ...], n_best: int
 ) -> tuple[IntArray, list[IntArray]]:
     """Best local route found for one drone given the others' scans (marginal value).
 
@@ -314,7 +314,7 @@ def _plan_drone(
     # Opportunity cost of flight time: factors × the value density of the best
     # route so far (the current one: a re-plan starts from a good estimate).
     rhos = np.asarray(factors) * (max(best_v, 0.0) / max(dr.budget, 1e-9))
-    res = _beam(dr, val, rhos, cfg.width, cfg.cap, cfg.pool)
+    res = _beam(dr, val, rhos, cfg.width, cfg.cap, n_best)
     extras = [r for _, r in res]
     if res and res[0][0] > best_v + 1e-9:
         best_loc = res[0][1]
@@ -379,7 +379,9 @@ class _Search:
             cur = self.shortest[k]
         elif self.cfg.replan_rho_factors:
             factors = self.cfg.replan_rho_factors
-        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors)
+        # The pools only feed moves of several drones: a lone drone needs the best only.
+        n_best = self.cfg.pool if self.K > 1 else 1
+        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors, n_best)
         self.beams += 1
         best = _cand(dr, loc)
         self.memo[key] = best
@@ -588,7 +590,7 @@ def solve_fast(
     best = list(search.shortest)
     best_total = _joint_value(sub, t_fixed, best) if K else 0.0
     pair_moves = 0
-    n_orders = cfg.n_orders_k3 if K == 3 else cfg.n_orders
+    n_orders = {2: cfg.n_orders_k2, 3: cfg.n_orders_k3}.get(K, cfg.n_orders)
     for order in _orders(K, n_orders) if K else []:
         cands, total = search.ascent(search.sequential(order), order)
         for _ in range(cfg.max_pair_rounds if K > 1 else 0):

@@ -64,6 +64,10 @@ class FastSettings:
     n_orders
         Sequential passes with different drone orders (given, reversed, rotations);
         the best result is kept.
+    n_orders_k2
+        The same for clusters of exactly two planned drones: planning them in both
+        orders is cheap and closes most of the gaps one order leaves
+        (``docs/fast-planner.md``).
     n_orders_k3
         The same for clusters of exactly three planned drones, where a second
         (reversed) order closes most of the gaps coordination leaves (measurements in
@@ -88,6 +92,7 @@ class FastSettings:
     replan_rho_factors: tuple[float, ...] = (1.0,)
     max_rounds: int = 3
     n_orders: int = 1
+    n_orders_k2: int = 2
     n_orders_k3: int = 1
     pool: int = 8
     pair_pool: int = 12
