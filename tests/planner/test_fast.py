@@ -71,9 +71,12 @@ def test_two_drones_give_the_detour_to_the_later_one() -> None:
     assert res.routes[1].tolist() == [0, 3, 4, 2]
     assert res.objective == pytest.approx(413.0, abs=1e-9)
     assert res.objective == pytest.approx(enumerate_optimum(inst)[0], abs=1e-9)
-    # Without the group moves, coordinate ascent stalls at 411 (what they are for).
-    no_groups = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0))
-    assert no_groups.objective == pytest.approx(411.0, abs=1e-9)
+    # With one drone order and no group moves, coordinate ascent stalls at 411 (what
+    # the group moves are for); the second order alone also finds the trade.
+    one_order = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0, n_orders_k2=1))
+    assert one_order.objective == pytest.approx(411.0, abs=1e-9)
+    two_orders = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0, n_orders_k2=2))
+    assert two_orders.objective == pytest.approx(413.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("seed", range(6))

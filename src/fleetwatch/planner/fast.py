@@ -206,20 +206,25 @@ def _beam(
     deg = head.shape[1]
     ar = np.arange(max(width, 1) * deg * V + V + 1)
     rowoff = ar * n1  # flat offset of each state's row of `free`
-    reach = dr.tau + to_d[head]  # arc time + time to D from its head (inf if padded)
+    # arc time + time to D from its head (inf if padded)
+    reach = (dr.tau + to_d[head]).reshape(-1)
     tabflat = tab.reshape(-1, 6)
+    headflat = head.reshape(-1)
+    arc_id = np.arange(n1 * deg, dtype=np.int64).reshape(n1, deg)
     while node.shape[0]:
         # np.take is markedly faster than fancy indexing on these small arrays; the
         # value columns are gathered only for the feasible extensions.
-        H = head.take(node, axis=0)
+        A = arc_id.take(node, axis=0)  # (state, out-arc) -> flat arc id
+        H = headflat.take(A)
         # Extensions that keep D reachable within the budget and the path simple.
-        ok = reach.take(node, axis=0) + t[:, None] <= lim
+        ok = reach.take(A) <= (lim - t)[:, None]
         ok &= free.reshape(-1).take(rowoff[: node.shape[0], None] + H)
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
         pi = idx // deg
-        Fs = tabflat.take(node.take(pi) * deg + (idx - pi * deg), axis=0)
+        a = A.take(idx)
+        Fs = tabflat.take(a, axis=0)
         hn = H.take(idx)
         tn = t.take(pi) + Fs[:, 0]
         rn = R.take(pi) + _gain(Fs, tn + t0)
