@@ -90,15 +90,16 @@ def test_one_drone_reaches_the_enumerated_optimum(seed: int, alpha: float) -> No
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("alpha", [0.5, 0.7])
 @pytest.mark.parametrize("k", [2, 3])
-def test_cluster_never_exceeds_and_nearly_reaches_the_optimum(seed: int, k: int) -> None:
+def test_cluster_reaches_the_enumerated_optimum(seed: int, alpha: float, k: int) -> None:
     """K = 2, 3 on the 12-node grid: never above the enumerated optimum (the objective
-    is the evaluator's), and within 1 % of it (measured: equal on all of these)."""
-    inst = tiny_grid_instance(k, seed=seed, alpha=0.7)
+    is the evaluator's), and equal to it with the default settings."""
+    inst = tiny_grid_instance(k, seed=seed, alpha=alpha)
     opt, _ = enumerate_optimum(inst)
     res = solve_fast(inst, FAST)
     assert res.objective <= opt + 1e-9 * opt
-    assert res.objective >= 0.99 * opt
+    assert res.objective == pytest.approx(opt, rel=1e-12)
     assert all(c.ok for c in validate_routes(inst, res.routes))
 
 
