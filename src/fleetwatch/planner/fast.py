@@ -186,11 +186,15 @@ def _beam(
     n1 = dr.head.shape[0]
     V = rhos.shape[0]
     target = dr.d
-    # free[state, node]: the node is not on the state's path yet (kept as "free" rather
-    # than "visited" to save a negation per layer).
-    free0 = np.ones(n1, dtype=bool)
-    free0[n1 - 1] = False  # sentinel: padded arcs are never feasible
-    free0[dr.o] = False
+    # free[state, word]: bit set where the node is not on the state's path yet, packed
+    # 64 nodes a word (copying the rows every layer is the beam's largest memory
+    # traffic; "free" rather than "visited" saves a negation per layer).
+    n_words = (n1 + 63) // 64
+    word = np.arange(n1, dtype=np.int64) >> 6
+    bit = np.left_shift(np.uint64(1), (np.arange(n1) & 63).astype(np.uint64))
+    free0 = np.full(n_words, np.iinfo(np.uint64).max, dtype=np.uint64)
+    for x in (n1 - 1, dr.o):  # sentinel (padded arcs are never feasible), origin
+        free0[word[x]] &= ~bit[x]
     node = np.full(V, dr.o, dtype=np.int64)
     var = np.arange(V, dtype=np.int64)
     t = np.zeros(V)
@@ -205,7 +209,7 @@ def _beam(
     head, tab, to_d = dr.head, val.tab, dr.to_d
     deg = head.shape[1]
     ar = np.arange(max(width, 1) * deg * V + V + 1)
-    rowoff = ar * n1  # flat offset of each state's row of `free`
+    rowoff = ar * n_words  # flat offset of each state's row of `free`
     # arc time + time to D from its head (inf if padded)
     reach = (dr.tau + to_d[head]).reshape(-1)
     tabflat = tab.reshape(-1, 6)
@@ -218,7 +222,7 @@ def _beam(
         H = headflat.take(A)
         # Extensions that keep D reachable within the budget and the path simple.
         ok = reach.take(A) <= (lim - t)[:, None]
-        ok &= free.reshape(-1).take(rowoff[: node.shape[0], None] + H)
+        ok &= (free.reshape(-1).take(rowoff[: node.shape[0], None] + word.take(H)) & bit.take(H)) != 0
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
@@ -251,7 +255,7 @@ def _beam(
             pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
             tn, rn = tn.take(sel), rn.take(sel)
         free = free.take(pi, axis=0)
-        free.reshape(-1)[rowoff[: pi.shape[0]] + hn] = False
+        free.reshape(-1)[rowoff[: pi.shape[0]] + word.take(hn)] &= ~bit.take(hn)
         node, t, R, var = hn, tn, rn, vn
         layers.append((pi, hn))
     if not done_R:
