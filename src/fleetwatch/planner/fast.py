@@ -211,18 +211,21 @@ def _beam(
     ar = np.arange(max(width, 1) * deg * V + V + 1)
     rowoff = ar * n_words  # flat offset of each state's row of `free`
     # arc time + time to D from its head (inf if padded)
-    reach = (dr.tau + to_d[head]).reshape(-1)
+    reach = dr.tau + to_d[head]
     tabflat = tab.reshape(-1, 6)
-    headflat = head.reshape(-1)
+    # Word and bit of every arc's head, gathered by rows like `head` (much faster than
+    # element gathers).
+    word_h, bit_h = word[head], bit[head]
     arc_id = np.arange(n1 * deg, dtype=np.int64).reshape(n1, deg)
     while node.shape[0]:
         # np.take is markedly faster than fancy indexing on these small arrays; the
         # value columns are gathered only for the feasible extensions.
         A = arc_id.take(node, axis=0)  # (state, out-arc) -> flat arc id
-        H = headflat.take(A)
+        H = head.take(node, axis=0)
         # Extensions that keep D reachable within the budget and the path simple.
-        ok = reach.take(A) <= (lim - t)[:, None]
-        ok &= (free.reshape(-1).take(rowoff[: node.shape[0], None] + word.take(H)) & bit.take(H)) != 0
+        ok = reach.take(node, axis=0) <= (lim - t)[:, None]
+        w = rowoff[: node.shape[0], None] + word_h.take(node, axis=0)
+        ok &= (free.reshape(-1).take(w) & bit_h.take(node, axis=0)) != 0
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
@@ -251,7 +254,15 @@ def _beam(
                     sel = sel[np.argpartition(-score.take(sel), width - 1)[:width]]
             else:
                 sel = _top_per_group(vn * n1 + hn, score, cap, ar)
-                sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
+                vs = vn.take(sel)
+                if np.bincount(vs, minlength=V).max() > width:
+                    parts = []
+                    for v in range(V):  # a handful of beams: a loop beats a second sort
+                        sv = sel[vs == v]
+                        if sv.shape[0] > width:
+                            sv = sv[np.argpartition(-score.take(sv), width - 1)[:width]]
+                        parts.append(sv)
+                    sel = np.concatenate(parts)
             pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
             tn, rn = tn.take(sel), rn.take(sel)
         free = free.take(pi, axis=0)
