@@ -406,8 +406,11 @@ class _Search:
         best = _cand(dr, loc)
         self.memo[key] = best
         self._add(k, best)
+        pool = self.pools[k]
         for e in extras:
-            self._add(k, _cand(dr, e))
+            # Most runners-up are in the pool already: look them up before building.
+            if dr.nodes[e].tobytes() not in pool:
+                self._add(k, _cand(dr, e))
         return best
 
     def sequential(self, order: list[int]) -> list[_Cand]:
