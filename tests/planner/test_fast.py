@@ -202,6 +202,19 @@ def test_settings_change_the_search_not_the_guarantees() -> None:
     assert res.objective >= evaluate_routes(inst, shortest_routes(inst))
 
 
+def test_polish_only_improves_a_weak_search(grid_clusters: list[PlanningInstance]) -> None:
+    """The wide last best response (``polish_width``) never lowers the cluster's reward
+    and keeps every route valid; after a deliberately narrow search it finds more."""
+    inst = grid_clusters[1]
+    narrow = FastSettings(width=4, cap=1, max_pair_rounds=0)
+    base = solve_fast(inst, FAST, narrow)
+    polished = solve_fast(inst, FAST, replace(narrow, polish_width=256, polish_cap=6))
+    assert all(c.ok for c in validate_routes(inst, polished.routes))
+    assert polished.objective == pytest.approx(evaluate_routes(inst, polished.routes), rel=1e-12)
+    assert polished.objective > base.objective
+    assert polished.extra["beam_passes"] > base.extra["beam_passes"]
+
+
 def test_real_eixample_cluster() -> None:
     """On the real Eixample graph (641 nodes), a three-drone cluster is planned with
     valid routes above the shortest paths' reward (skipped without the data)."""

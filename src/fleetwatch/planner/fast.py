@@ -439,6 +439,31 @@ class _Search:
                 break
         return cands, total
 
+    def polish(self, cands: list[_Cand], total: float, order: list[int]) -> tuple[list[_Cand], float]:
+        """One more best response per drone with the wide ``polish_width`` beam.
+
+        Kept where the cluster gains; the ascent then re-fits the others.
+        """
+        wide = replace(self.cfg, width=self.cfg.polish_width, cap=self.cfg.polish_cap)
+        gained = False
+        for k in order:
+            dr = self.preps[k]
+            val = _values(self.inst, dr, _scan_times(self.t_fixed, list(cands), k))
+            n_best = wide.pool if self.K > 1 else 1
+            loc, extras = _plan_drone(dr, val, dr.g2l[cands[k].route], wide, wide.rho_factors, n_best)
+            self.beams += 1
+            for e in extras:
+                if dr.nodes[e].tobytes() not in self.pools[k]:
+                    self._add(k, _cand(dr, e))
+            trial = list(cands)
+            trial[k] = _cand(dr, loc)
+            v = _joint_value(self.inst, self.t_fixed, trial)
+            if v > total + 1e-9 * max(1.0, abs(total)):
+                cands, total, gained = trial, v, True
+        if gained:
+            cands, total = self.ascent(cands, order)
+        return cands, total
+
     def kick(self, cands: list[_Cand], cfg: FastSettings) -> tuple[list[_Cand], float]:
         """Give the most constrained drone its favourite route, re-fit the others.
 
@@ -635,6 +660,11 @@ def solve_fast(
             best, best_total = cands, total
         else:
             break
+
+    if K and cfg.polish_width > 0:
+        cands, total = search.polish(best, best_total, list(range(K)))
+        if total > best_total + 1e-9 * max(1.0, abs(best_total)):
+            best, best_total = cands, total
 
     def full(planned_routes: list[IntArray]) -> list[IntArray]:
         out = [

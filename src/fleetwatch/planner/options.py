@@ -80,6 +80,11 @@ class FastSettings:
         Candidates per drone tried in a three-drone move (K = 3 only; 0 = none).
     max_pair_rounds
         Group-move rounds (each followed by coordinate ascent) per order.
+    polish_width
+        Width of one last best response per drone, after everything else, with a wide
+        beam (0: none); kept where the cluster gains (``docs/fast-planner.md``).
+    polish_cap
+        Partial paths kept per end node in that wide beam.
     kicks
         Kicks after the orders: the drone with the largest regret gets its favourite
         route as if alone and the others are re-fitted around it; repeated while it
@@ -99,12 +104,14 @@ class FastSettings:
     triple_pool: int = 6
     max_pair_rounds: int = 2
     kicks: int = 0
+    polish_width: int = 0
+    polish_cap: int = 16
 
 
 FAST_EFFORTS = MappingProxyType(
     {
         "default": FastSettings(),
-        "thorough": FastSettings(kicks=1, n_orders_k3=2),
+        "thorough": FastSettings(kicks=1, n_orders_k3=2, polish_width=1024),
     }
 )
 """The settings behind each :attr:`PlannerOptions.fast_effort` choice."""
@@ -200,7 +207,7 @@ class PlannerOptions:
         Give the MILP a starting solution (the fast planner's).
     fast_effort
         Fast planner effort (also for the MILP's warm start): ``default`` (the
-        benchmarked ≤ 50 ms setting) or ``thorough`` (:data:`FAST_EFFORTS`).
+        benchmarked fast setting) or ``thorough`` (slower, better; :data:`FAST_EFFORTS`).
     milp
         :class:`MilpSettings`.
     """
