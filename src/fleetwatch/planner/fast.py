@@ -31,8 +31,11 @@ Algorithm (details and measurements in ``docs/fast-planner.md``):
 4. **Group moves.** Where two (or, for K = 3, three) drones must trade regions at
    once, one-at-a-time ascent stalls; every combination of the pooled candidates of
    each pair (triple) is scored in one vectorised pass and the best kept if it
-   improves; then the ascent resumes.
-5. **Safety net.** The result is re-evaluated and validated, compared with the
+   improves; then the ascent resumes. Two-drone clusters run steps 3–4 from both
+   drone orders and keep the better.
+5. **Optional polish** (``polish_width``): one more best response per drone with a
+   wide beam, kept where the cluster gains.
+6. **Safety net.** The result is re-evaluated and validated, compared with the
    shortest paths, and the better is returned.
 
 Deterministic: no random draw, so the same instance gives the same routes
