@@ -3,6 +3,15 @@ before it was split into state, loop, strategies and recorder.
 
 Any change to these values is a change in behaviour, not a refactoring: re-pin only
 together with a documented behaviour change.
+
+Re-pinned once (2026-12-16) because the fast planner changed: two-drone clusters are
+now planned from both drone orders (``FastSettings.n_orders_k2 = 2``,
+``docs/fast-planner.md``), which changes some of its routes. ``decentralized``: total
+info gain 3135.5070947645286 → 2947.9062052251766, AoI 36.3803192867563 % →
+40.00071116432694 %, planner calls 32 → 33, log digest 02c26b35… → 4db9af9d…;
+``centralized``: same metrics, log digest a6b28fa0… → 756d9fb0…; ``shortest`` and
+``distributed`` (one-drone clusters) unchanged. The beam's speed-ups alone leave every
+value here unchanged (checked with ``n_orders_k2 = 1``).
 """
 
 from __future__ import annotations
@@ -51,17 +60,17 @@ PINNED: dict[str, tuple[dict[str, Any], str]] = {
     ),
     "decentralized": (
         {
-            "total_info_gain": 3135.5070947645286,
+            "total_info_gain": 2947.9062052251766,
             "coverage_pct": 100.0,
-            "aoi_pct": 36.3803192867563,
+            "aoi_pct": 40.00071116432694,
             "delivery_delay_pct": 23.41269841269842,
-            "planner_calls": 32,
+            "planner_calls": 33,
             "parcels_delivered": 12,
             "horizon_s": 601.0374944088361,
             "largest_cluster": 6,
             "min_battery_pct": 18.497544466712554,
         },
-        "02c26b356b520c40535303f487a55376109e0083918c3978da4e6affb3ecd9e3",
+        "4db9af9dac4c8d82b4d6ff1c2d2af577ef7689181e8c3cda872e48f643830a61",
     ),
     "centralized": (
         {
@@ -75,7 +84,7 @@ PINNED: dict[str, tuple[dict[str, Any], str]] = {
             "largest_cluster": 6,
             "min_battery_pct": 18.497544466712554,
         },
-        "a6b28fa058c16c50bbbc4bd8fae7b0ddc7449fdb13eb07cd587092dc09bc1908",
+        "756d9fb00a11f1e29eb54a77e388c44be9106a0167dfae9f62fe51a557064dcd",
     ),
 }
 
