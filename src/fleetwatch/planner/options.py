@@ -71,7 +71,7 @@ class FastSettings:
     n_orders_k3
         The same for clusters of exactly three planned drones, where a second
         (reversed) order closes most of the gaps coordination leaves (measurements in
-        ``docs/fast-planner.md``; off by default to stay within the 50 ms goal).
+        ``docs/fast-planner.md``; off by default: it doubles a three-drone call's time).
     pool
         Routes each beam pass adds to its drone's candidate pool (best first).
     pair_pool
