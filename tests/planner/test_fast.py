@@ -71,9 +71,12 @@ def test_two_drones_give_the_detour_to_the_later_one() -> None:
     assert res.routes[1].tolist() == [0, 3, 4, 2]
     assert res.objective == pytest.approx(413.0, abs=1e-9)
     assert res.objective == pytest.approx(enumerate_optimum(inst)[0], abs=1e-9)
-    # Without the group moves, coordinate ascent stalls at 411 (what they are for).
-    no_groups = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0))
-    assert no_groups.objective == pytest.approx(411.0, abs=1e-9)
+    # With one drone order and no group moves, coordinate ascent stalls at 411 (what
+    # the group moves are for); the second order alone also finds the trade.
+    one_order = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0, n_orders_k2=1))
+    assert one_order.objective == pytest.approx(411.0, abs=1e-9)
+    two_orders = solve_fast(inst, FAST, FastSettings(max_pair_rounds=0, n_orders_k2=2))
+    assert two_orders.objective == pytest.approx(413.0, abs=1e-9)
 
 
 @pytest.mark.parametrize("seed", range(6))
@@ -87,15 +90,16 @@ def test_one_drone_reaches_the_enumerated_optimum(seed: int, alpha: float) -> No
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("alpha", [0.5, 0.7])
 @pytest.mark.parametrize("k", [2, 3])
-def test_cluster_never_exceeds_and_nearly_reaches_the_optimum(seed: int, k: int) -> None:
+def test_cluster_reaches_the_enumerated_optimum(seed: int, alpha: float, k: int) -> None:
     """K = 2, 3 on the 12-node grid: never above the enumerated optimum (the objective
-    is the evaluator's), and within 1 % of it (measured: equal on all of these)."""
-    inst = tiny_grid_instance(k, seed=seed, alpha=0.7)
+    is the evaluator's), and equal to it with the default settings."""
+    inst = tiny_grid_instance(k, seed=seed, alpha=alpha)
     opt, _ = enumerate_optimum(inst)
     res = solve_fast(inst, FAST)
     assert res.objective <= opt + 1e-9 * opt
-    assert res.objective >= 0.99 * opt
+    assert res.objective == pytest.approx(opt, rel=1e-12)
     assert all(c.ok for c in validate_routes(inst, res.routes))
 
 
@@ -196,6 +200,19 @@ def test_settings_change_the_search_not_the_guarantees() -> None:
     res = solve_fast(inst, FAST, weak)
     assert all(c.ok for c in validate_routes(inst, res.routes))
     assert res.objective >= evaluate_routes(inst, shortest_routes(inst))
+
+
+def test_polish_only_improves_a_weak_search(grid_clusters: list[PlanningInstance]) -> None:
+    """The wide last best response (``polish_width``) never lowers the cluster's reward
+    and keeps every route valid; after a deliberately narrow search it finds more."""
+    inst = grid_clusters[1]
+    narrow = FastSettings(width=4, cap=1, max_pair_rounds=0)
+    base = solve_fast(inst, FAST, narrow)
+    polished = solve_fast(inst, FAST, replace(narrow, polish_width=256, polish_cap=6))
+    assert all(c.ok for c in validate_routes(inst, polished.routes))
+    assert polished.objective == pytest.approx(evaluate_routes(inst, polished.routes), rel=1e-12)
+    assert polished.objective > base.objective
+    assert polished.extra["beam_passes"] > base.extra["beam_passes"]
 
 
 def test_real_eixample_cluster() -> None:

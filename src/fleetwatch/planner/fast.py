@@ -31,8 +31,11 @@ Algorithm (details and measurements in ``docs/fast-planner.md``):
 4. **Group moves.** Where two (or, for K = 3, three) drones must trade regions at
    once, one-at-a-time ascent stalls; every combination of the pooled candidates of
    each pair (triple) is scored in one vectorised pass and the best kept if it
-   improves; then the ascent resumes.
-5. **Safety net.** The result is re-evaluated and validated, compared with the
+   improves; then the ascent resumes. Two-drone clusters run steps 3–4 from both
+   drone orders and keep the better.
+5. **Optional polish** (``polish_width``): one more best response per drone with a
+   wide beam, kept where the cluster gains.
+6. **Safety net.** The result is re-evaluated and validated, compared with the
    shortest paths, and the better is returned.
 
 Deterministic: no random draw, so the same instance gives the same routes
@@ -186,11 +189,15 @@ def _beam(
     n1 = dr.head.shape[0]
     V = rhos.shape[0]
     target = dr.d
-    # free[state, node]: the node is not on the state's path yet (kept as "free" rather
-    # than "visited" to save a negation per layer).
-    free0 = np.ones(n1, dtype=bool)
-    free0[n1 - 1] = False  # sentinel: padded arcs are never feasible
-    free0[dr.o] = False
+    # free[state, word]: bit set where the node is not on the state's path yet, packed
+    # 64 nodes a word (copying the rows every layer is the beam's largest memory
+    # traffic; "free" rather than "visited" saves a negation per layer).
+    n_words = (n1 + 63) // 64
+    word = np.arange(n1, dtype=np.int64) >> 6
+    bit = np.left_shift(np.uint64(1), (np.arange(n1) & 63).astype(np.uint64))
+    free0 = np.full(n_words, np.iinfo(np.uint64).max, dtype=np.uint64)
+    for x in (n1 - 1, dr.o):  # sentinel (padded arcs are never feasible), origin
+        free0[word[x]] &= ~bit[x]
     node = np.full(V, dr.o, dtype=np.int64)
     var = np.arange(V, dtype=np.int64)
     t = np.zeros(V)
@@ -205,21 +212,29 @@ def _beam(
     head, tab, to_d = dr.head, val.tab, dr.to_d
     deg = head.shape[1]
     ar = np.arange(max(width, 1) * deg * V + V + 1)
-    rowoff = ar * n1  # flat offset of each state's row of `free`
-    reach = dr.tau + to_d[head]  # arc time + time to D from its head (inf if padded)
+    rowoff = ar * n_words  # flat offset of each state's row of `free`
+    # arc time + time to D from its head (inf if padded)
+    reach = dr.tau + to_d[head]
     tabflat = tab.reshape(-1, 6)
+    # Word and bit of every arc's head, gathered by rows like `head` (much faster than
+    # element gathers).
+    word_h, bit_h = word[head], bit[head]
+    arc_id = np.arange(n1 * deg, dtype=np.int64).reshape(n1, deg)
     while node.shape[0]:
         # np.take is markedly faster than fancy indexing on these small arrays; the
         # value columns are gathered only for the feasible extensions.
+        A = arc_id.take(node, axis=0)  # (state, out-arc) -> flat arc id
         H = head.take(node, axis=0)
         # Extensions that keep D reachable within the budget and the path simple.
-        ok = reach.take(node, axis=0) + t[:, None] <= lim
-        ok &= free.reshape(-1).take(rowoff[: node.shape[0], None] + H)
+        ok = reach.take(node, axis=0) <= (lim - t)[:, None]
+        w = rowoff[: node.shape[0], None] + word_h.take(node, axis=0)
+        ok &= (free.reshape(-1).take(w) & bit_h.take(node, axis=0)) != 0
         idx = np.flatnonzero(ok)
         if idx.size == 0:
             break
         pi = idx // deg
-        Fs = tabflat.take(node.take(pi) * deg + (idx - pi * deg), axis=0)
+        a = A.take(idx)
+        Fs = tabflat.take(a, axis=0)
         hn = H.take(idx)
         tn = t.take(pi) + Fs[:, 0]
         rn = R.take(pi) + _gain(Fs, tn + t0)
@@ -242,11 +257,19 @@ def _beam(
                     sel = sel[np.argpartition(-score.take(sel), width - 1)[:width]]
             else:
                 sel = _top_per_group(vn * n1 + hn, score, cap, ar)
-                sel = sel[_top_per_group(vn.take(sel), score.take(sel), width, ar)]
+                vs = vn.take(sel)
+                if np.bincount(vs, minlength=V).max() > width:
+                    parts = []
+                    for v in range(V):  # a handful of beams: a loop beats a second sort
+                        sv = sel[vs == v]
+                        if sv.shape[0] > width:
+                            sv = sv[np.argpartition(-score.take(sv), width - 1)[:width]]
+                        parts.append(sv)
+                    sel = np.concatenate(parts)
             pi, hn, vn = pi.take(sel), hn.take(sel), vn.take(sel)
             tn, rn = tn.take(sel), rn.take(sel)
         free = free.take(pi, axis=0)
-        free.reshape(-1)[rowoff[: pi.shape[0]] + hn] = False
+        free.reshape(-1)[rowoff[: pi.shape[0]] + word.take(hn)] &= ~bit.take(hn)
         node, t, R, var = hn, tn, rn, vn
         layers.append((pi, hn))
     if not done_R:
@@ -302,7 +325,7 @@ def _cand(dr: _Drone, loc: IntArray) -> _Cand:
 
 
 def _plan_drone(
-    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings, factors: tuple[float, ...]
+    dr: _Drone, val: _Values, current: IntArray, cfg: FastSettings, factors: tuple[float, ...], n_best: int
 ) -> tuple[IntArray, list[IntArray]]:
     """Best local route found for one drone given the others' scans (marginal value).
 
@@ -314,7 +337,7 @@ def _plan_drone(
     # Opportunity cost of flight time: factors × the value density of the best
     # route so far (the current one: a re-plan starts from a good estimate).
     rhos = np.asarray(factors) * (max(best_v, 0.0) / max(dr.budget, 1e-9))
-    res = _beam(dr, val, rhos, cfg.width, cfg.cap, cfg.pool)
+    res = _beam(dr, val, rhos, cfg.width, cfg.cap, n_best)
     extras = [r for _, r in res]
     if res and res[0][0] > best_v + 1e-9:
         best_loc = res[0][1]
@@ -379,13 +402,18 @@ class _Search:
             cur = self.shortest[k]
         elif self.cfg.replan_rho_factors:
             factors = self.cfg.replan_rho_factors
-        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors)
+        # The pools only feed moves of several drones: a lone drone needs the best only.
+        n_best = self.cfg.pool if self.K > 1 else 1
+        loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors, n_best)
         self.beams += 1
         best = _cand(dr, loc)
         self.memo[key] = best
         self._add(k, best)
+        pool = self.pools[k]
         for e in extras:
-            self._add(k, _cand(dr, e))
+            # Most runners-up are in the pool already: look them up before building.
+            if dr.nodes[e].tobytes() not in pool:
+                self._add(k, _cand(dr, e))
         return best
 
     def sequential(self, order: list[int]) -> list[_Cand]:
@@ -412,6 +440,31 @@ class _Search:
                     cands, total, gained = trial, v, True
             if not gained:
                 break
+        return cands, total
+
+    def polish(self, cands: list[_Cand], total: float, order: list[int]) -> tuple[list[_Cand], float]:
+        """One more best response per drone with the wide ``polish_width`` beam.
+
+        Kept where the cluster gains; the ascent then re-fits the others.
+        """
+        wide = replace(self.cfg, width=self.cfg.polish_width, cap=self.cfg.polish_cap)
+        gained = False
+        for k in order:
+            dr = self.preps[k]
+            val = _values(self.inst, dr, _scan_times(self.t_fixed, list(cands), k))
+            n_best = wide.pool if self.K > 1 else 1
+            loc, extras = _plan_drone(dr, val, dr.g2l[cands[k].route], wide, wide.rho_factors, n_best)
+            self.beams += 1
+            for e in extras:
+                if dr.nodes[e].tobytes() not in self.pools[k]:
+                    self._add(k, _cand(dr, e))
+            trial = list(cands)
+            trial[k] = _cand(dr, loc)
+            v = _joint_value(self.inst, self.t_fixed, trial)
+            if v > total + 1e-9 * max(1.0, abs(total)):
+                cands, total, gained = trial, v, True
+        if gained:
+            cands, total = self.ascent(cands, order)
         return cands, total
 
     def kick(self, cands: list[_Cand], cfg: FastSettings) -> tuple[list[_Cand], float]:
@@ -588,7 +641,7 @@ def solve_fast(
     best = list(search.shortest)
     best_total = _joint_value(sub, t_fixed, best) if K else 0.0
     pair_moves = 0
-    n_orders = cfg.n_orders_k3 if K == 3 else cfg.n_orders
+    n_orders = {2: cfg.n_orders_k2, 3: cfg.n_orders_k3}.get(K, cfg.n_orders)
     for order in _orders(K, n_orders) if K else []:
         cands, total = search.ascent(search.sequential(order), order)
         for _ in range(cfg.max_pair_rounds if K > 1 else 0):
@@ -610,6 +663,11 @@ def solve_fast(
             best, best_total = cands, total
         else:
             break
+
+    if K and cfg.polish_width > 0:
+        cands, total = search.polish(best, best_total, list(range(K)))
+        if total > best_total + 1e-9 * max(1.0, abs(best_total)):
+            best, best_total = cands, total
 
     def full(planned_routes: list[IntArray]) -> list[IntArray]:
         out = [

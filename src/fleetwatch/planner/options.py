@@ -64,10 +64,14 @@ class FastSettings:
     n_orders
         Sequential passes with different drone orders (given, reversed, rotations);
         the best result is kept.
+    n_orders_k2
+        The same for clusters of exactly two planned drones: planning them in both
+        orders is cheap and closes most of the gaps one order leaves
+        (``docs/fast-planner.md``).
     n_orders_k3
         The same for clusters of exactly three planned drones, where a second
         (reversed) order closes most of the gaps coordination leaves (measurements in
-        ``docs/fast-planner.md``; off by default to stay within the 50 ms goal).
+        ``docs/fast-planner.md``; off by default: it doubles a three-drone call's time).
     pool
         Routes each beam pass adds to its drone's candidate pool (best first).
     pair_pool
@@ -76,6 +80,11 @@ class FastSettings:
         Candidates per drone tried in a three-drone move (K = 3 only; 0 = none).
     max_pair_rounds
         Group-move rounds (each followed by coordinate ascent) per order.
+    polish_width
+        Width of one last best response per drone, after everything else, with a wide
+        beam (0: none); kept where the cluster gains (``docs/fast-planner.md``).
+    polish_cap
+        Partial paths kept per end node in that wide beam.
     kicks
         Kicks after the orders: the drone with the largest regret gets its favourite
         route as if alone and the others are re-fitted around it; repeated while it
@@ -88,18 +97,21 @@ class FastSettings:
     replan_rho_factors: tuple[float, ...] = (1.0,)
     max_rounds: int = 3
     n_orders: int = 1
+    n_orders_k2: int = 2
     n_orders_k3: int = 1
     pool: int = 8
     pair_pool: int = 12
     triple_pool: int = 6
     max_pair_rounds: int = 2
     kicks: int = 0
+    polish_width: int = 0
+    polish_cap: int = 16
 
 
 FAST_EFFORTS = MappingProxyType(
     {
         "default": FastSettings(),
-        "thorough": FastSettings(kicks=1, n_orders_k3=2),
+        "thorough": FastSettings(kicks=1, n_orders_k3=2, polish_width=1024),
     }
 )
 """The settings behind each :attr:`PlannerOptions.fast_effort` choice."""
@@ -195,7 +207,7 @@ class PlannerOptions:
         Give the MILP a starting solution (the fast planner's).
     fast_effort
         Fast planner effort (also for the MILP's warm start): ``default`` (the
-        benchmarked ≤ 50 ms setting) or ``thorough`` (:data:`FAST_EFFORTS`).
+        benchmarked fast setting) or ``thorough`` (slower, better; :data:`FAST_EFFORTS`).
     milp
         :class:`MilpSettings`.
     """
