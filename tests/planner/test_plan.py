@@ -89,7 +89,7 @@ def _double(result: Callable[[PlanningInstance], PlanResult]) -> Callable[..., P
     """A test double of the planner dispatch that answers with ``result(instance)``."""
 
     def solve(
-        instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, Any]
+        instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, Any], t0: float
     ) -> PlanResult:
         return result(instance)
 

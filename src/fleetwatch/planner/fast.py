@@ -341,8 +341,12 @@ def _joint_value(inst: PlanningInstance, t_fixed: FloatArray, cands: list[_Cand]
 class _Search:
     """State of one fast solve: pruned graphs, memo of re-plans, candidate pools."""
 
-    def __init__(self, inst: PlanningInstance, cfg: FastSettings, t_fixed: FloatArray) -> None:
+    def __init__(
+        self, inst: PlanningInstance, cfg: FastSettings, t_fixed: FloatArray, deadline: float | None = None
+    ) -> None:
         self.inst = inst
+        self.deadline = deadline  # see _past_deadline
+        self.longest_pass = 0.0
         self.cfg = cfg
         self.t_fixed = t_fixed
         self.K = len(inst.drones)
@@ -368,6 +372,8 @@ class _Search:
         hit = self.memo.get(key)
         if hit is not None:
             return hit
+        if self._past_deadline():
+            return cands[k] or self.shortest[k]
         dr = self.preps[k]
         val = _values(self.inst, dr, t_other)
         cur = cands[k]
@@ -379,7 +385,9 @@ class _Search:
             cur = self.shortest[k]
         elif self.cfg.replan_rho_factors:
             factors = self.cfg.replan_rho_factors
+        tp = time.perf_counter()
         loc, extras = _plan_drone(dr, val, dr.g2l[cur.route], self.cfg, factors)
+        self.longest_pass = max(self.longest_pass, time.perf_counter() - tp)
         self.beams += 1
         best = _cand(dr, loc)
         self.memo[key] = best
@@ -387,6 +395,13 @@ class _Search:
         for e in extras:
             self._add(k, _cand(dr, e))
         return best
+
+    def _past_deadline(self) -> bool:
+        # Stop-at-deadline hook for the MILP's warm start only (plan() never passes a
+        # deadline, so the fast planner itself never depends on wall time): past it,
+        # every re-plan keeps the drone's current route and the search winds down. A
+        # pass is not started if the longest one so far would not end before it.
+        return self.deadline is not None and time.perf_counter() + self.longest_pass >= self.deadline
 
     def sequential(self, order: list[int]) -> list[_Cand]:
         """Plan drones in ``order``, each against those planned before it."""
@@ -547,6 +562,7 @@ def solve_fast(
     *,
     seed: int = 0,
     fixed: Mapping[int, IntArray] | None = None,
+    deadline: float | None = None,
 ) -> PlanResult:
     """Plan a cluster with the fast heuristic.
 
@@ -567,6 +583,10 @@ def solve_fast(
         Drones (by index) whose route is given; their scans count like the others'
         (earliest scan), so the planned drones neither rescan what they will see
         first nor lose what they would see earlier.
+    deadline
+        ``time.perf_counter()`` value after which no new beam search starts (the
+        routes found so far are returned). Only the MILP's warm start passes one, to
+        stay within its time limit; without it the result does not depend on time.
 
     Returns
     -------
@@ -584,7 +604,7 @@ def solve_fast(
     sub = replace(instance, drones=[instance.drones[k] for k in planned])
     t_fixed = fixed_scan_times(instance, fixed)
     K = len(planned)
-    search = _Search(sub, cfg, t_fixed)
+    search = _Search(sub, cfg, t_fixed, deadline)
     best = list(search.shortest)
     best_total = _joint_value(sub, t_fixed, best) if K else 0.0
     pair_moves = 0
@@ -644,5 +664,6 @@ def solve_fast(
             "pair_moves": pair_moves,
             "kept_nodes": [int(p.nodes.shape[0]) for p in search.preps],
             "fixed_drones": sorted(fixed),
+            "stopped_at_deadline": search._past_deadline(),
         },
     )

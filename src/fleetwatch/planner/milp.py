@@ -29,6 +29,7 @@ See ``docs/planner.md`` for the model and every interpretation.
 
 from __future__ import annotations
 
+import threading
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -56,6 +57,17 @@ _DEFAULT_OPTIONS = PlannerOptions()
 _PRESOLVE_RULE_OFF_WITH_START = 32768
 # Planned and re-evaluated rewards may differ by solver tolerances only.
 _MISMATCH_REL = 1e-5
+# Wall time kept back from HiGHS for reading its solution, re-validating the
+# candidates and plan()'s own checks (docs/planner.md, "Time and work limits").
+POST_RESERVE_S = 0.005
+# How long past its own time limit the solve may run before it is abandoned (the
+# larger of the two): HiGHS checks its limit only between steps (presolve, MIP setup,
+# LP solves), some of which take longer than a tight limit. The relative part keeps
+# the bound of a long solve that returns slightly late.
+JOIN_GRACE_S = 0.01
+JOIN_GRACE_REL = 0.02
+# Below this remaining time HiGHS is not started at all.
+MIN_HIGHS_S = 0.001
 
 
 def _new_highs() -> Any:
@@ -115,11 +127,15 @@ def _usable(inst: PlanningInstance, routes: list[IntArray] | None, planned: list
 
 
 def _warm_routes(
-    inst: PlanningInstance, opts: PlannerOptions, fixed: Mapping[int, IntArray], planned: list[int]
+    inst: PlanningInstance,
+    opts: PlannerOptions,
+    fixed: Mapping[int, IntArray],
+    planned: list[int],
+    deadline: float,
 ) -> tuple[list[IntArray] | None, str]:
     """The fast planner's routes (with ``opts.fast_effort``) if it succeeds, else none."""
     try:
-        res = solve_fast(inst, opts, fixed=fixed)
+        res = solve_fast(inst, opts, fixed=fixed, deadline=deadline)
         routes = [np.asarray(r, dtype=np.int64) for r in res.routes]
         if _usable(inst, routes, planned):
             return routes, "fast"
@@ -134,6 +150,7 @@ def solve_milp(
     *,
     seed: int = 0,
     fixed: Mapping[int, IntArray] | None = None,
+    started: float | None = None,
 ) -> PlanResult:
     """Solve the paper's MILP for one cluster on HiGHS.
 
@@ -151,6 +168,10 @@ def solve_milp(
         Drones (by index) whose route is given, as :func:`fleetwatch.planner.plan`
         passes them. ``None``: classify here (drones at their destination, with no
         slack, over budget or unreachable fly their shortest path).
+    started
+        ``time.perf_counter()`` value the time limit counts from (``plan()`` passes
+        its own start, so the limit covers the whole call); default: now. The model
+        build and the warm start are charged to the limit and HiGHS gets the rest.
 
     Returns
     -------
@@ -163,6 +184,7 @@ def solve_milp(
     """
     t0 = time.perf_counter()
     opts = options
+    deadline = (t0 if started is None else started) + opts.time_limit_s
     base = shortest_routes(instance)
     if fixed is None:
         labels = classify(instance, base)
@@ -186,13 +208,16 @@ def solve_milp(
 
     warm: list[IntArray] | None = None
     if opts.warm_start:
-        warm, extra["warm_start"] = _warm_routes(instance, opts, fixed, planned)
+        tw = time.perf_counter()
+        warm, extra["warm_start"] = _warm_routes(instance, opts, fixed, planned, deadline - POST_RESERVE_S)
+        extra["warm_start_s"] = time.perf_counter() - tw
         if warm is None:
             warm, extra["warm_start"] = base, "shortest"
     else:
         extra["warm_start"] = "none"
 
-    status_h, values, info = _run_highs(model, instance, opts, seed, warm, extra)
+    # HiGHS gets what the build, the warm start and passing the model left of the limit.
+    status_h, values, info = _run_highs(model, instance, opts, seed, warm, extra, deadline - POST_RESERVE_S)
     extra["solve_s"] = info.get("solve_s", 0.0)
     bound = info.get("bound")
 
@@ -274,6 +299,8 @@ def _reason(status_h: str, routes: list[IntArray] | None, why: str, info: dict[s
         return "HiGHS reported optimal without a usable solution"
     if info.get("error"):
         return f"HiGHS failed: {info['error']}"
+    if status_h.startswith(("Not run", "Abandoned")):
+        return f"not proven optimal (HiGHS {status_h[0].lower()}{status_h[1:]})"
     if status_h in ("Time limit reached", "Iteration limit reached", "Solution limit reached"):
         return f"not proven optimal ({status_h.lower()})"
     if status_h.startswith("Unknown") or "node" in status_h.lower():
@@ -288,11 +315,33 @@ def _run_highs(
     seed: int,
     warm: list[IntArray] | None,
     extra: dict[str, Any],
+    deadline: float,
 ) -> tuple[str, npt.NDArray[np.float64] | None, dict[str, Any]]:
-    """Pass the model to HiGHS and solve; never raises."""
+    """Pass the model to HiGHS and solve it by ``deadline`` (``perf_counter``); never raises.
+
+    HiGHS gets the time left after passing the model as its ``time_limit``. ``run``
+    executes in a worker thread (it releases the GIL). If it has not returned
+    :data:`JOIN_GRACE_S` (or :data:`JOIN_GRACE_REL` of the limit, the larger) after
+    the deadline — HiGHS checks its limit only between steps (presolve, MIP setup,
+    LP solves), and some take longer than a tight limit — it is told to stop at its
+    next check and abandoned: its result is discarded and the status is
+    ``Abandoned at the time limit``.
+    """
     info: dict[str, Any] = {}
     try:
         h = _new_highs()
+        for name, value in (
+            ("mip_rel_gap", float(opts.mip_rel_gap)),
+            ("threads", int(opts.threads)),
+            ("random_seed", int(seed)),
+        ):
+            h.setOptionValue(name, value)
+        if opts.node_limit:
+            h.setOptionValue("mip_max_nodes", int(opts.node_limit))
+        for extra_name, extra_value in opts.milp.highs_items():
+            if h.setOptionValue(extra_name, extra_value) == highspy.HighsStatus.kError:
+                info["error"] = f"HiGHS rejected option {extra_name} = {extra_value!r}"
+                return "Error", None, info
         lp = highspy.HighsLp()
         lp.num_col_ = model.n_cols
         lp.num_row_ = model.n_rows
@@ -309,19 +358,6 @@ def _run_highs(
         lp.a_matrix_.start_ = m.indptr.astype(np.int32)
         lp.a_matrix_.index_ = m.indices.astype(np.int32)
         lp.a_matrix_.value_ = m.data.astype(np.float64)
-        for name, value in (
-            ("time_limit", float(opts.time_limit_s)),
-            ("mip_rel_gap", float(opts.mip_rel_gap)),
-            ("threads", int(opts.threads)),
-            ("random_seed", int(seed)),
-        ):
-            h.setOptionValue(name, value)
-        if opts.node_limit:
-            h.setOptionValue("mip_max_nodes", int(opts.node_limit))
-        for extra_name, extra_value in opts.milp.highs_items():
-            if h.setOptionValue(extra_name, extra_value) == highspy.HighsStatus.kError:
-                info["error"] = f"HiGHS rejected option {extra_name} = {extra_value!r}"
-                return "Error", None, info
         st = h.passModel(lp)
         if st == highspy.HighsStatus.kError:
             info["error"] = "passModel rejected the model"
@@ -340,9 +376,21 @@ def _run_highs(
                 extra["warm_start_objective"] = float(model.cost @ vec)
             else:
                 extra["warm_start_accepted"] = False
-        ts = time.perf_counter()
-        h.run()
-        info["solve_s"] = time.perf_counter() - ts
+        limit = deadline - time.perf_counter()
+        extra["highs_time_limit_s"] = max(limit, 0.0)
+        if limit < MIN_HIGHS_S:
+            extra["highs_status"] = "Not run: no time left"
+            extra["mip_nodes"], extra["mip_gap"] = 0, None
+            return extra["highs_status"], None, info
+        h.setOptionValue("time_limit", float(limit))
+        done = _run_in_thread(h, limit + max(JOIN_GRACE_S, JOIN_GRACE_REL * limit), info)
+        if not done:
+            extra["highs_status"] = "Abandoned at the time limit"
+            extra["mip_nodes"] = extra["mip_gap"] = None  # unknown: HiGHS is still running
+            return extra["highs_status"], None, info
+        if "error" in info:
+            extra["highs_status"] = "Error"
+            return "Error", None, info
         status = h.modelStatusToString(h.getModelStatus())
         hinfo = h.getInfo()
         extra["highs_status"] = status
@@ -360,3 +408,39 @@ def _run_highs(
         info["error"] = f"{exc.__class__.__name__}: {exc}"
         extra["highs_status"] = "Error"
         return "Error", None, info
+
+
+def _run_in_thread(h: Any, wait_s: float, info: dict[str, Any]) -> bool:
+    """Run ``h`` in a worker thread for at most ``wait_s``; ``False`` if abandoned.
+
+    An abandoned solve is interrupted at HiGHS's next check (the MIP interrupt
+    callback) and otherwise left to end by itself; nothing reads its result.
+    """
+    stop = threading.Event()
+
+    def interrupt(_type: Any, _msg: str, _out: Any, data_in: Any, _user: Any) -> None:
+        if stop.is_set() and data_in is not None:
+            data_in.user_interrupt = True
+
+    def work() -> None:
+        try:
+            h.run()
+        except Exception as exc:  # reported by the caller
+            info["error"] = f"{exc.__class__.__name__}: {exc}"
+        finally:
+            # HiGHS keeps a task scheduler per thread; free this thread's.
+            reset = getattr(type(h), "resetThreadScheduler", None)
+            if reset is not None:
+                reset(False)
+
+    h.setCallback(interrupt, None)
+    h.startCallback(highspy.cb.HighsCallbackType.kCallbackMipInterrupt)
+    ts = time.perf_counter()
+    worker = threading.Thread(target=work, name="fleetwatch-highs", daemon=False)
+    worker.start()
+    worker.join(timeout=wait_s)
+    info["solve_s"] = time.perf_counter() - ts
+    if worker.is_alive():
+        stop.set()
+        return False
+    return True

@@ -76,7 +76,7 @@ def plan(
         res = PlanResult(routes=base_routes, status=status, planner=opts.planner)
     else:
         try:
-            res = _solve(instance, opts, seed, fixed)
+            res = _solve(instance, opts, seed, fixed, t0)
         except Exception as exc:  # never trust a planner, not even to return
             res = PlanResult(
                 routes=base_routes,
@@ -109,11 +109,15 @@ def plan(
 
 
 def _solve(
-    instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, IntArray]
+    instance: PlanningInstance, opts: PlannerOptions, seed: int, fixed: dict[int, IntArray], t0: float
 ) -> PlanResult:
-    """Dispatch on the planner name (:data:`fleetwatch.planner.options.PLANNERS`)."""
+    """Dispatch on the planner name (:data:`fleetwatch.planner.options.PLANNERS`).
+
+    The MILP's time limit counts from ``t0``, the start of :func:`plan`; the fast
+    planner gets no clock at all, so its routes never depend on the machine's load.
+    """
     if opts.planner == "milp":
-        return solve_milp(instance, opts, seed=seed, fixed=fixed)
+        return solve_milp(instance, opts, seed=seed, fixed=fixed, started=t0)
     if opts.planner == "fast":
         return solve_fast(instance, opts, seed=seed, fixed=fixed)
     raise ValueError(f"no solver for planner {opts.planner!r}")
