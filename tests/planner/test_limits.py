@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+import threading
 import time
 from typing import Any
 
@@ -89,7 +90,8 @@ def test_a_solve_past_its_limit_is_abandoned(
     tiny2: PlanningInstance, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """HiGHS not back by its limit: the call returns anyway, with the warm start and
-    the status saying so; nothing of the abandoned solve is used."""
+    the status saying so; nothing of the abandoned solve is used, and the next call
+    starts no second solve beside it."""
     real = MILP_MODULE._new_highs
     monkeypatch.setattr(MILP_MODULE, "_new_highs", lambda: _SlowHighs(real(), 1.5))
     t = time.perf_counter()
@@ -99,6 +101,12 @@ def test_a_solve_past_its_limit_is_abandoned(
     assert res.extra["mip_nodes"] is None and res.best_bound is None
     assert res.status == RouteStatus.FEASIBLE and res.extra["chosen"] in ("warm_start", "shortest")
     _assert_valid(tiny2, res.routes)
+    nxt = plan(tiny2, PlannerOptions(planner="milp", time_limit_s=0.3))
+    assert nxt.extra["highs_status"] == "Not run: an abandoned solve is still running"
+    _assert_valid(tiny2, nxt.routes)
+    for t in threading.enumerate():  # leave no solve running for the next test
+        if t.name == "fleetwatch-highs":
+            t.join()
 
 
 def test_node_limit_one_returns_within_the_time_limit(eixample_cluster2: PlanningInstance) -> None:

@@ -68,6 +68,8 @@ JOIN_GRACE_S = 0.01
 JOIN_GRACE_REL = 0.02
 # Below this remaining time HiGHS is not started at all.
 MIN_HIGHS_S = 0.001
+# Name of the worker threads running HiGHS (found again by name: no module state).
+_THREAD_NAME = "fleetwatch-highs"
 
 
 def _new_highs() -> Any:
@@ -376,8 +378,18 @@ def _run_highs(
                 extra["warm_start_objective"] = float(model.cost @ vec)
             else:
                 extra["warm_start_accepted"] = False
+        # An earlier call's abandoned solve would compete for the CPU until its next
+        # check: wait for it within this call's budget, and start none beside it.
+        for old in threading.enumerate():
+            if old.name == _THREAD_NAME and old.is_alive():
+                old.join(timeout=max(0.0, deadline - time.perf_counter()))
         limit = deadline - time.perf_counter()
         extra["highs_time_limit_s"] = max(limit, 0.0)
+        if any(t.name == _THREAD_NAME and t.is_alive() for t in threading.enumerate()):
+            extra["highs_time_limit_s"] = 0.0
+            extra["highs_status"] = "Not run: an abandoned solve is still running"
+            extra["mip_nodes"], extra["mip_gap"] = 0, None
+            return extra["highs_status"], None, info
         if limit < MIN_HIGHS_S:
             extra["highs_status"] = "Not run: no time left"
             extra["mip_nodes"], extra["mip_gap"] = 0, None
@@ -436,7 +448,7 @@ def _run_in_thread(h: Any, wait_s: float, info: dict[str, Any]) -> bool:
     h.setCallback(interrupt, None)
     h.startCallback(highspy.cb.HighsCallbackType.kCallbackMipInterrupt)
     ts = time.perf_counter()
-    worker = threading.Thread(target=work, name="fleetwatch-highs", daemon=False)
+    worker = threading.Thread(target=work, name=_THREAD_NAME, daemon=False)
     worker.start()
     worker.join(timeout=wait_s)
     info["solve_s"] = time.perf_counter() - ts

@@ -181,13 +181,21 @@ class PlannerOptions:
         MILP arrival-time model: ``exact`` (arrival = flown time) or ``paper``
         (only bounded below, as written in the paper).
     time_limit_s
-        Wall-clock limit of one MILP solve.
+        Wall-clock limit of one MILP planner call, counted from the start of
+        :func:`fleetwatch.planner.plan`: the model build and the warm start are
+        charged to it and HiGHS gets the rest (``docs/planner.md``, "Time and work
+        limits"). A binding time limit makes the MILP's result depend on the
+        machine's load.
     mip_rel_gap
         Relative gap at which HiGHS stops and reports optimal.
     threads
         HiGHS threads.
     node_limit
-        Branch-and-bound node limit (a deterministic work limit); 0 for none.
+        Branch-and-bound node limit (HiGHS ``mip_max_nodes``), the deterministic
+        work limit: with one thread, the same instance, options and seed give the
+        same result under any load as long as the time limit does not bind. HiGHS
+        1.16 cannot bound the root node's work (presolve, cut rounds, heuristics)
+        by it; the time limit does. 0 for none.
     fallback
         ``incumbent``: best feasible solution found, else shortest paths;
         ``paper``: shortest paths unless proven optimal (Algorithm 1).
@@ -203,11 +211,17 @@ class PlannerOptions:
     planner: str = spec("fast", choices=PLANNERS, doc="detour planner")
     timing: str = spec("exact", choices=TIMINGS, doc="MILP arrival-time model")
     time_limit_s: float = spec(
-        30.0, lo=0.0, lo_open=True, doc="wall-clock limit of one MILP solve (s)", flag="--time-limit"
+        30.0,
+        lo=0.0,
+        lo_open=True,
+        doc="wall-clock limit of one MILP planner call, build and warm start included (s)",
+        flag="--time-limit",
     )
     mip_rel_gap: float = spec(1e-4, lo=0.0, hi=0.999, doc="relative MILP gap to stop at", flag="--gap")
     threads: int = spec(1, lo=1, doc="HiGHS threads")
-    node_limit: int = spec(0, lo=0, doc="branch-and-bound node limit (0: none)")
+    node_limit: int = spec(
+        0, lo=0, doc="branch-and-bound node limit, deterministic; does not bound the root (0: none)"
+    )
     fallback: str = spec(
         "incumbent", choices=FALLBACKS, doc="what to fly when the MILP is not proven optimal"
     )
