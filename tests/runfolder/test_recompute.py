@@ -5,12 +5,16 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from fleetwatch.information import information_for
 from fleetwatch.network import RoadNetwork
-from fleetwatch.params import STRATEGIES
+from fleetwatch.params import STRATEGIES, Parameters
 from fleetwatch.runfolder import RECOMPUTED_KEYS, recompute_metrics
+from fleetwatch.runfolder.read import read_frame
 from fleetwatch.runfolder.schema import METRIC_KEYS
+from fleetwatch.sim import run
 
 
 @pytest.mark.parametrize("strategy", STRATEGIES)
@@ -29,3 +33,32 @@ def test_metrics_recomputed_from_logs_equal_reported(
         else:
             assert again[key] == reported[key], key
     assert set(json.loads((out / strategy / "metrics.json").read_text())) == set(METRIC_KEYS)
+
+
+def test_simulated_gain_is_capped_at_r_max(tmp_path: Path, grid6: RoadNetwork) -> None:
+    """With a short saturation time the cap R^max binds, and the simulator's reported gain
+    still equals eq. 1 replayed from the trajectory (capped), not the uncapped sum."""
+    params = Parameters().replace(
+        **{
+            "seed": 5,
+            "fleet.n_drones": 2,
+            "demand.n_parcels": 3,
+            "demand.min_trip_m": 1000.0,
+            "demand.max_trip_m": 1500.0,
+            "information.saturation_s": 20.0,
+        }
+    )
+    out = tmp_path / "capped"
+    run(params, out_dir=out, network=grid6, strategies=("shortest",), strict=True)
+    reported = json.loads((out / "shortest" / "metrics.json").read_text())["total_info_gain"]
+    again = recompute_metrics(out / "shortest", network=grid6)["total_info_gain"]
+    assert reported == pytest.approx(again, rel=1e-9)
+    traj = read_frame(out / "shortest" / "trajectory.parquet", "trajectory")
+    info = information_for(grid6, params)
+    rate = info.beta * info.length_m
+    last = np.zeros(grid6.n_segments)
+    uncapped = 0.0
+    for seg, t in zip(traj["segment"], traj["t_end_s"], strict=True):
+        uncapped += rate[seg] * max(t - last[seg], 0.0)
+        last[seg] = t
+    assert reported < 0.5 * uncapped  # the cap is what makes the difference
