@@ -13,6 +13,7 @@ import pytest
 
 from fleetwatch import FleetwatchError
 from fleetwatch.runfolder import FORMAT_VERSION, TABLES, RunFolder, RunFolderError, load_run
+from fleetwatch.runfolder.read import folder_version
 
 
 def test_load_fake_run_tables(fake_run: RunFolder) -> None:
@@ -130,3 +131,47 @@ def test_unmarked_folder_reads_as_version_1(real_run_dir: Path, tmp_path: Path) 
         assert old.strategy(s).metrics == new.strategy(s).metrics
         assert old.strategy(s).timing == new.strategy(s).timing
         assert old.strategy(s).all_metrics == new.strategy(s).all_metrics
+
+
+@pytest.mark.parametrize("version", sorted({1, FORMAT_VERSION}))
+def test_folder_version_reads_every_known_version(tmp_path: Path, version: int) -> None:
+    """A marker naming version 1 up to the current FORMAT_VERSION gives that version."""
+    (tmp_path / "runfolder.json").write_text(json.dumps({"format_version": version}))
+    assert folder_version(tmp_path) == version
+
+
+def test_folder_version_without_marker_is_1(tmp_path: Path) -> None:
+    """A folder without runfolder.json (written before the marker existed) is version 1."""
+    assert folder_version(tmp_path) == 1
+
+
+@pytest.mark.parametrize(
+    "marker",
+    [
+        {"format_version": 0},
+        {"format_version": -1},
+        {"format_version": FORMAT_VERSION + 1},
+        {"format_version": True},
+        {"format_version": 1.0},
+        {"format_version": "1"},
+        {"format_version": None},
+        {"version": 1},
+        [1],
+    ],
+)
+def test_folder_version_refuses_unknown_markers(tmp_path: Path, marker: object) -> None:
+    """Versions outside 1..FORMAT_VERSION, non-integers (bools too) and malformed markers
+    are one-line errors naming the readable range and the fix."""
+    (tmp_path / "runfolder.json").write_text(json.dumps(marker))
+    with pytest.raises(
+        RunFolderError, match=rf"format version .*reads 1 to {FORMAT_VERSION}\); upgrade"
+    ) as exc:
+        folder_version(tmp_path)
+    assert "\n" not in str(exc.value)
+
+
+def test_folder_version_refuses_invalid_json(tmp_path: Path) -> None:
+    """A marker that is not JSON is a RunFolderError saying so."""
+    (tmp_path / "runfolder.json").write_text("{format_version: 2")
+    with pytest.raises(RunFolderError, match="is not valid JSON"):
+        folder_version(tmp_path)
