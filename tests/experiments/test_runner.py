@@ -74,6 +74,17 @@ def test_failed_run_is_recorded_and_sweep_goes_on(tmp_path: Path, write_sweep: C
     assert (load_results(out)["status"] == "ok").all() and len(_run_files(out)) == 16
 
 
+def test_resume_redoes_a_run_whose_file_is_damaged(tmp_path: Path, write_sweep: Callable[..., Path]) -> None:
+    """A run file truncated after the fact is not a finished run: the resume redoes that run only."""
+    out = tmp_path / "out"
+    run_sweep(write_sweep(), out, workers=2, run_fn=fake_run, progress=False)
+    victim = _run_files(out)[3]
+    victim.write_bytes(victim.read_bytes()[:50])
+    again = run_sweep(write_sweep(), out, workers=2, run_fn=fake_run, progress=False)
+    assert (again.skipped, again.ok) == (15, 1)
+    assert len(load_results(out)) == 16
+
+
 def test_same_sweep_twice_gives_identical_results(tmp_path: Path, write_sweep: Callable[..., Path]) -> None:
     """Two fresh executions of one sweep store the same rows (timing columns aside)."""
     path = write_sweep()
