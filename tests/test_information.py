@@ -258,3 +258,14 @@ def test_information_for_uses_the_information_section_and_seed() -> None:
     info = information_for(net, params)
     np.testing.assert_array_equal(info.beta, beta_random_field(net, np.random.default_rng(9), 0.5))
     np.testing.assert_allclose(info.r_max, info.beta * info.length_m * 60.0, rtol=1e-15)
+
+
+def test_random_field_defaults() -> None:
+    """The defaults are base 1e-3, correlation 500 m, σ = 0.5 and 256 features."""
+    net = RoadNetwork.grid(2, 3, 250.0)
+    np.testing.assert_array_equal(
+        beta_random_field(net, np.random.default_rng(2)),
+        beta_random_field(
+            net, np.random.default_rng(2), 1e-3, correlation_m=500.0, sigma=0.5, n_features=256
+        ),
+    )
