@@ -8,6 +8,7 @@ import pytest
 from fleetwatch import Parameters
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES
+from fleetwatch.planner.validate import BUDGET_TOL_S
 from fleetwatch.runfolder.metrics import metrics_from_logs
 from fleetwatch.runfolder.schema import ALL_METRIC_KEYS
 from fleetwatch.sim import simulate
@@ -155,3 +156,48 @@ def test_metrics_of_a_run_with_nothing_logged() -> None:
     assert got["aoi_pct"] == 0.0
     empty["drones"] = {"start_battery_pct": []}
     assert metrics_from_logs(empty, network=net, params=HAND_PARAMS, wall_s=0.5)["min_battery_pct"] == 100.0
+
+
+def test_merge_and_replan_events_both_count_as_clusters() -> None:
+    """The largest cluster is the most members of any merge or replan event; others are ignored."""
+    net = RoadNetwork.grid(2, 2, 100.0)
+    tables = _hand_tables([35.0, 15.0, 15.0])
+    tables["events"] = {"cluster": ["1;2;3;4", "1;2", "1;2;3;4;5"], "kind": ["merge", "replan", "deliver"]}
+    assert metrics_from_logs(tables, network=net, params=HAND_PARAMS, wall_s=0.0)["largest_cluster"] == 4
+    tables["events"] = {"cluster": ["1;2", "1;2;3;4"], "kind": ["merge", "replan"]}
+    assert metrics_from_logs(tables, network=net, params=HAND_PARAMS, wall_s=0.0)["largest_cluster"] == 4
+
+
+def test_overrun_tolerance_and_early_scans() -> None:
+    """A delivery within the 1 µs tolerance of its budget is no overrun; a scan ending
+    before 1 s still covers its segment; an end time below 1 s is not rounded up."""
+    net = RoadNetwork.grid(2, 2, 100.0)
+    tables = _hand_tables([35.0, 15.0, 15.0])
+    tables["parcels"]["delivered_s"] = [20.0 * 1.5 + BUDGET_TOL_S, 15.0, 15.0]
+    tables["trajectory"]["t_end_s"] = [0.5, 20.0, 30.0]
+    tables["trajectory"]["segment"] = [2, 1, 0]
+    got = metrics_from_logs(tables, network=net, params=HAND_PARAMS, wall_s=0.0)
+    assert got["budget_overruns"] == 0
+    assert got["coverage_pct"] == 75.0
+    short = metrics_from_logs(
+        _hand_tables([35.0, 15.0, 15.0]) | {"trajectory": {k: [] for k in tables["trajectory"]}},
+        network=net,
+        params=HAND_PARAMS,
+        wall_s=0.0,
+        end_s=0.5,
+        capped=False,
+    )
+    assert short["aoi_pct"] == 100.0
+
+
+def test_log_columns_of_unequal_length_are_refused() -> None:
+    """A table whose columns differ in length (a damaged log) raises instead of truncating."""
+    net = RoadNetwork.grid(2, 2, 100.0)
+    tables = _hand_tables([35.0, 15.0, 15.0])
+    tables["events"] = {"cluster": ["1;2", "1;2;3"], "kind": ["merge"]}
+    with pytest.raises(ValueError):
+        metrics_from_logs(tables, network=net, params=HAND_PARAMS, wall_s=0.0)
+    tables = _hand_tables([35.0, 15.0, 15.0])
+    tables["parcels"]["destination"] = [3, 1]
+    with pytest.raises(ValueError):
+        metrics_from_logs(tables, network=net, params=HAND_PARAMS, wall_s=0.0)
