@@ -86,3 +86,27 @@ def test_recomputed_metrics_of_a_run_stopped_by_the_horizon_cap(tmp_path: Path, 
     again = recompute_metrics(out / "decentralized", network=grid6)
     for key in RECOMPUTED_KEYS:
         assert again[key] == pytest.approx(reported[key], rel=1e-9, abs=1e-9), key
+
+
+def test_recompute_reads_a_version_1_folder(real_run_dir: Path, grid6: RoadNetwork, tmp_path: Path) -> None:
+    """A version-1 folder (no marker; per-call CPU times in the planner log, not in
+    timing.json) recomputes the same metrics, CPU per call included."""
+    import shutil
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    copy = tmp_path / "v1"
+    shutil.copytree(real_run_dir, copy)
+    (copy / "runfolder.json").unlink()
+    folder = copy / "decentralized"
+    timing = json.loads((folder / "timing.json").read_text())
+    (folder / "timing.json").unlink()
+    calls = pq.read_table(folder / "planner_calls.parquet")
+    calls = calls.append_column("cpu_s", pa.array(timing["call_cpu_s"], type=pa.float64()))
+    pq.write_table(calls, folder / "planner_calls.parquet")
+    assert len(timing["call_cpu_s"]) > 0
+    old = recompute_metrics(folder, network=grid6)
+    new = recompute_metrics(real_run_dir / "decentralized", network=grid6)
+    assert old == new
+    assert old["cpu_s_per_call"] == pytest.approx(float(np.mean(timing["call_cpu_s"])), rel=1e-12)
