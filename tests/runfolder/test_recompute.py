@@ -11,6 +11,7 @@ import pytest
 from fleetwatch.information import information_for
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import STRATEGIES, Parameters
+from fleetwatch.planner.validate import BUDGET_TOL_S
 from fleetwatch.runfolder import RECOMPUTED_KEYS, recompute_metrics
 from fleetwatch.runfolder.read import read_frame
 from fleetwatch.runfolder.schema import METRIC_KEYS
@@ -110,3 +111,72 @@ def test_recompute_reads_a_version_1_folder(real_run_dir: Path, grid6: RoadNetwo
     new = recompute_metrics(real_run_dir / "decentralized", network=grid6)
     assert old == new
     assert old["cpu_s_per_call"] == pytest.approx(float(np.mean(timing["call_cpu_s"])), rel=1e-12)
+
+
+def _edit_table(path: Path, **columns: list) -> None:
+    """Replace columns of a saved log table, keeping its schema."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    df = table.to_pandas()
+    for name, values in columns.items():
+        df[name] = values
+    pq.write_table(pa.Table.from_pandas(df, schema=table.schema, preserve_index=False), path)
+
+
+def test_recompute_counts_fallbacks_overruns_clusters_and_early_scans(
+    real_run_dir: Path, grid6: RoadNetwork, tmp_path: Path
+) -> None:
+    """On doctored logs: fallback reasons are counted by their part before ':', deliveries
+    more than 1 µs over (1+α) × shortest are overruns, only merge/replan events count as
+    clusters, and a scan ending before 1 s still covers its segment."""
+    import shutil
+
+    import pyarrow.parquet as pq
+
+    copy = tmp_path / "doctored"
+    shutil.copytree(real_run_dir, copy)
+    folder = copy / "decentralized"
+    params = Parameters.from_toml(copy / "config.toml")
+
+    calls = pq.read_table(folder / "planner_calls.parquet").to_pandas()
+    assert len(calls) >= 2
+    reasons = ["time_limit: drone 3", "infeasible"] + [""] * (len(calls) - 2)
+    _edit_table(folder / "planner_calls.parquet", fallback_reason=reasons)
+
+    parcels = pq.read_table(folder / "parcels.parquet").to_pandas()
+    assert len(parcels) >= 3
+    short = (
+        np.array(
+            [
+                grid6.shortest_paths.dist_m(int(o), int(d))
+                for o, d in zip(parcels.origin, parcels.destination, strict=True)
+            ]
+        )
+        / params.fleet.speed_mps
+    )
+    limit = (1.0 + params.planning.detour_alpha) * short
+    pickup = parcels.pickup_s.to_numpy().copy()
+    delivered = parcels.delivered_s.to_numpy().copy()
+    pickup[:3] = 0.0
+    delivered[0] = limit[0] + 2 * BUDGET_TOL_S  # over: an overrun
+    delivered[1] = limit[1] + 0.5 * BUDGET_TOL_S  # within the tolerance
+    delivered[2] = limit[2] + BUDGET_TOL_S  # exactly at the tolerance
+    _edit_table(folder / "parcels.parquet", pickup_s=pickup, delivered_s=delivered)
+
+    events = pq.read_table(folder / "events.parquet").to_pandas()
+    kinds = ["deliver"] * len(events)
+    clusters = ["1;2;3;4;5"] + ["1;2"] + [""] * (len(events) - 2)
+    kinds[1] = "replan"
+    _edit_table(folder / "events.parquet", kind=kinds, cluster=clusters)
+
+    traj = pq.read_table(folder / "trajectory.parquet").to_pandas()
+    _edit_table(folder / "trajectory.parquet", t_end_s=traj.t_end_s.to_numpy() / 1e5)
+    assert traj.t_end_s.max() / 1e5 < 1.0
+
+    got = recompute_metrics(folder, network=grid6)
+    assert got["fallbacks"] == {"infeasible": 1, "time_limit": 1}
+    assert got["budget_overruns"] == 1
+    assert got["largest_cluster"] == 2
+    assert got["coverage_pct"] == pytest.approx(100.0 * traj.segment.nunique() / grid6.n_segments)
