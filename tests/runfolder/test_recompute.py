@@ -65,9 +65,12 @@ def test_simulated_gain_is_capped_at_r_max(tmp_path: Path, grid6: RoadNetwork) -
     assert reported < 0.5 * uncapped  # the cap is what makes the difference
 
 
-def test_recomputed_metrics_of_a_run_stopped_by_the_horizon_cap(tmp_path: Path, grid6: RoadNetwork) -> None:
+@pytest.mark.parametrize("cap_s", [200.0, 0.5])
+def test_recomputed_metrics_of_a_run_stopped_by_the_horizon_cap(
+    tmp_path: Path, grid6: RoadNetwork, cap_s: float
+) -> None:
     """A run cut by the horizon cap: recomputed end time, cap flag, delays and age of
-    information equal the reported ones (only delivered parcels count)."""
+    information equal the reported ones (only delivered parcels count; none by 0.5 s)."""
     params = Parameters().replace(
         **{
             "seed": 3,
@@ -76,14 +79,15 @@ def test_recomputed_metrics_of_a_run_stopped_by_the_horizon_cap(tmp_path: Path, 
             "demand.min_trip_m": 1000.0,
             "demand.max_trip_m": 1500.0,
             "planning.comm_range_m": 500.0,
-            "simulation.horizon_cap_s": 200.0,
+            "simulation.horizon_cap_s": cap_s,
         }
     )
     out = tmp_path / "cut"
     run(params, out_dir=out, network=grid6, strategies=("decentralized",), strict=True)
     reported = json.loads((out / "decentralized" / "metrics.json").read_text())
     reported |= json.loads((out / "decentralized" / "timing.json").read_text())
-    assert reported["horizon_cap_hit"] is True and 0 < reported["parcels_delivered"] < 6
+    assert reported["horizon_cap_hit"] is True and reported["parcels_delivered"] < 6
+    assert (reported["parcels_delivered"] > 0) == (cap_s > 1.0)
     again = recompute_metrics(out / "decentralized", network=grid6)
     for key in RECOMPUTED_KEYS:
         assert again[key] == pytest.approx(reported[key], rel=1e-9, abs=1e-9), key
