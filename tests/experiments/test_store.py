@@ -76,6 +76,8 @@ def test_ok_row_holds_ids_params_point_and_metrics() -> None:
     assert row["seed"] == 4 and row["fleet.n_drones"] == 3
     assert row["config_toml"] == spec.params.to_toml()
     assert json.loads(row["point"]) == spec.point
+    # Keys sorted: the stored text does not depend on the order a dict was built in.
+    assert row["point"] == '{"fleet.n_drones": 3, "seed": 4, "strategy": "decentralized"}'
     assert json.loads(row["swept"]) == ["strategy", "seed", "fleet.n_drones"]
     for name in METRICS:
         assert isinstance(row[name], float), name
@@ -133,13 +135,15 @@ def test_write_row_is_atomic_and_readable(tmp_path: Path) -> None:
 
 
 def test_schema_types_bools_as_bools(tmp_path: Path) -> None:
-    """Boolean parameters are stored as bool columns, not as integers."""
+    """Booleans are stored as bool columns, not integers; empty values as strings."""
     row = dict(_ok_row())
     row["flag"] = True
     row["count"] = 3
-    path = write_row(tmp_path, row)
+    row["nothing"] = None
+    path = write_row(tmp_path / "new" / "out", row)  # creates the missing folders
     types = {f.name: str(f.type) for f in pq.read_table(path).schema}
     assert types["flag"] == "bool" and types["count"] == "int64"
+    assert types["nothing"] == "string"  # typed, so every run file has one schema
 
 
 def test_writing_a_run_again_replaces_its_file(tmp_path: Path) -> None:
@@ -215,6 +219,10 @@ def test_load_results_from_folder_runs_dir_or_file(tmp_path: Path) -> None:
         df = load_results(where)
         assert df["run_id"].tolist() == ids
         assert df.index.tolist() == [0, 1, 2]
+    assert list(df.columns) == list(rows[0])  # no index column added
+    paths[2].unlink()
+    pair = load_results(tmp_path)
+    assert sorted(pair["run_id"]) == sorted([rows[0]["run_id"], rows[1]["run_id"]])
     one = load_results(paths[1])
     assert one["run_id"].tolist() == [rows[1]["run_id"]]
     assert one["total_info_gain"].iloc[0] == rows[1]["total_info_gain"]
