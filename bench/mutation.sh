@@ -3,6 +3,7 @@
 #
 #   bench/mutation.sh                  # every module of [tool.mutmut] only_mutate, one at a time
 #   bench/mutation.sh sim.clusters     # one module (dotted name under fleetwatch)
+#   bench/mutation.sh 'runfolder.read.x_folder_version*'   # one function (mutmut's name)
 #   MAX_CHILDREN=2 bench/mutation.sh   # more parallel workers (default 1: a shared machine)
 #
 # mutmut copies the tree into mutants/ (git-ignored), runs the selected tests once to
@@ -14,11 +15,14 @@ cd "$(dirname "$0")/.."
 
 modules=("$@")
 if [ ${#modules[@]} -eq 0 ]; then
-    modules=(information runfolder.metrics runfolder.recompute runfolder.read experiments.store
-             sim.clusters sim.dispatch planner.validate)
+    # Of runfolder.read only the format-version check is in the core set.
+    modules=(information runfolder.metrics runfolder.recompute 'runfolder.read.x_folder_version*'
+             experiments.store sim.clusters sim.dispatch planner.validate)
 fi
 for m in "${modules[@]}"; do
-    echo "== fleetwatch.$m"
-    nice -n 10 mutmut run --max-children "${MAX_CHILDREN:-1}" "fleetwatch.$m.*"
+    pattern="fleetwatch.$m"
+    [[ $m == *"*"* ]] || pattern="$pattern.*"
+    echo "== $pattern"
+    nice -n 10 mutmut run --max-children "${MAX_CHILDREN:-1}" "$pattern"
 done
 mutmut results
