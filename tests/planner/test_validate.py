@@ -162,3 +162,9 @@ def test_evaluate_routes_is_eq1_with_cap_and_clip() -> None:
     assert {s40, s01, s12, s23, s37} == set(
         np.flatnonzero(np.isfinite(scan_times(inst, [[4, 0, 1, 2, 3, 7]])))
     )
+
+
+def test_scan_times_need_one_route_per_drone() -> None:
+    """scan_times refuses a route list that does not match the drones (no silent truncation)."""
+    with pytest.raises(ValueError):
+        scan_times(_instance((51.0, 51.0)), [[4, 5, 6, 7]])

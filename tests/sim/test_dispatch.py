@@ -101,3 +101,29 @@ def test_idle_drones_charge_only_if_parcels_wait_and_not_full() -> None:
     # infeasible for everyone: the non-full drones charge, the full one waits.
     stuck = _assign([0, 1, 2], [100.0, 99.5, 40.0], [5], [150.0], [[1.0], [1.0], [1.0]])
     assert stuck.assignments == [] and stuck.to_charge == [1, 2]
+
+
+def test_default_rule_is_closest() -> None:
+    """Without a rule, dispatch is the closest-pair greedy (fifo would pair differently)."""
+    # Drone 0 is near parcel 8 (released later), drone 1 near parcel 7.
+    dec = assign(
+        np.array([0, 1]),
+        np.zeros(2, dtype=np.int64),
+        np.array([90.0, 90.0]),
+        np.array([7, 8]),
+        np.zeros(2, dtype=np.int64),
+        np.array([1.0, 1.0]),
+        np.array([[500.0, 10.0], [20.0, 600.0]]),
+        0.01,
+    )
+    assert dec.assignments == [(0, 8), (1, 7)]
+
+
+def test_feasibility_and_full_battery_tolerances() -> None:
+    """A need within 1e-12 % above the charge is still feasible; a charge within 1e-9 % of
+    100 counts as full (no pointless charge)."""
+    need_after = 20.0 + 1e-12
+    tight = _assign([0], [20.0], [5], [need_after], [[0.0]])
+    assert tight.assignments == [(0, 5)]
+    full = _assign([0], [100.0 - 1e-9], [5], [150.0], [[0.0]])
+    assert full.assignments == [] and full.to_charge == []
