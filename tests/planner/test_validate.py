@@ -168,3 +168,17 @@ def test_scan_times_need_one_route_per_drone() -> None:
     """scan_times refuses a route list that does not match the drones (no silent truncation)."""
     with pytest.raises(ValueError):
         scan_times(_instance((51.0, 51.0)), [[4, 5, 6, 7]])
+
+
+def test_one_arc_routes_and_idle_drones() -> None:
+    """A one-arc route is flown and scans its segment; a drone already at its destination
+    scans nothing but does not hide the scans of the drones after it."""
+    inst = _instance((51.0, 51.0))
+    inst.drones[0] = replace(inst.drones[0], origin=7, destination=7)
+    inst.drones[1] = replace(inst.drones[1], destination=1)
+    checks = validate_routes(inst, [[7], [0, 1]])
+    assert checks[0].ok and checks[0].flown_s == 0.0
+    assert checks[1].ok and checks[1].flown_s == pytest.approx(10.0)
+    t = scan_times(inst, [[7], [0, 1]])
+    assert t[_seg(inst.network, 0, 1)] == pytest.approx(1015.0)
+    assert np.isfinite(t).sum() == 1
