@@ -84,3 +84,14 @@ def test_losing_members_does_not_trigger() -> None:
     prev = np.array([0, 0, 0, 1])
     lab = np.array([0, 0, 1, 2])  # drone 2 left the cluster of 0 and 1
     assert new_join_clusters(lab, prev) == []
+
+
+def test_groups_of_a_large_fleet_list_members_in_drone_order() -> None:
+    """With hundreds of drones (where an unstable sort would shuffle them) every group
+    still lists its members in increasing drone index, and groups come by label."""
+    labels = np.random.default_rng(0).integers(0, 5, 500).astype(np.int64)
+    out = groups(labels)
+    assert [int(labels[g[0]]) for g in out] == [0, 1, 2, 3, 4]
+    for g in out:
+        assert np.all(np.diff(g) > 0)
+        assert g.tolist() == np.flatnonzero(labels == labels[g[0]]).tolist()
