@@ -182,3 +182,30 @@ def test_one_arc_routes_and_idle_drones() -> None:
     t = scan_times(inst, [[7], [0, 1]])
     assert t[_seg(inst.network, 0, 1)] == pytest.approx(1015.0)
     assert np.isfinite(t).sum() == 1
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [[], [5, 6, 7], [4, 5, 6], [4, 5, 4, 5, 6, 7], [4, 12, 7], [4, 5, 10, 11, 7], [4, 0, 1, 2, 6, 10, 11, 7]],
+)
+def test_a_bad_first_route_does_not_stop_the_check(bad: list[int]) -> None:
+    """Whatever is wrong with drone 0's route, it fails with ok=False and drone 1's route is
+    still checked (one result per drone)."""
+    checks = validate_routes(_instance((51.0, 31.0)), [bad, [0, 1, 2, 3]])
+    assert len(checks) == 2
+    assert checks[0].ok is False and checks[0].problem
+    assert checks[1].ok is True and checks[1].flown_s == pytest.approx(30.0)
+
+
+def test_missing_arc_named_after_arc_zero() -> None:
+    """The first missing arc is named even when the route uses arc 0 before it."""
+    inst = _instance()
+    assert int(inst.network.arcs_between(np.array([0]), np.array([1]))[0]) == 0
+    (check,) = validate_routes(inst, [[4, 0, 1, 6, 7]])
+    assert check.ok is False and check.problem == "no arc 1->6"
+
+
+def test_route_count_mismatch_results_are_failures() -> None:
+    """A wrong number of routes gives results whose ok is False (not merely falsy)."""
+    checks = validate_routes(_instance((51.0, 51.0)), [[4, 5, 6, 7]])
+    assert all(c.ok is False for c in checks)
