@@ -97,6 +97,15 @@ def test_failed_row_has_nan_metrics_and_the_error() -> None:
     assert all(math.isnan(row[name]) for name in METRICS)
     assert row["fallbacks"] == "{}" and row["metrics_json"] == "{}"
     assert math.isnan(row["run_wall_s"])
+    assert row["started_at"] == "" and row["finished_at"] == ""
+
+
+def test_list_parameters_are_stored_as_json_text() -> None:
+    """List-valued parameters become JSON text columns (one scalar per cell)."""
+    spec = _spec()
+    row = make_row(spec, status="crashed")
+    assert json.loads(row["simulation.strategies"]) == list(spec.params.simulation.strategies)
+    assert json.loads(row["fleet.charging_station_nodes"]) == list(spec.params.fleet.charging_station_nodes)
 
 
 def test_bad_status_is_refused() -> None:
