@@ -62,6 +62,8 @@ def test_budget_boundary_and_tolerance() -> None:
     route = [[4, 0, 1, 2, 3, 7]]  # 50 s
     assert validate_routes(_instance((50.0,)), route)[0].ok
     assert validate_routes(_instance((50.0 - BUDGET_TOL_S / 2,)), route)[0].ok
+    assert 50.0 - BUDGET_TOL_S + BUDGET_TOL_S == 50.0  # exactly at the tolerance: still ok
+    assert validate_routes(_instance((50.0 - BUDGET_TOL_S,)), route)[0].ok
     assert not validate_routes(_instance((50.0 - 1e-3,)), route)[0].ok
     assert not validate_routes(_instance((49.0,)), route)[0].ok
 
