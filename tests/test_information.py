@@ -181,6 +181,7 @@ def test_street_class_with_missing_named_attribute() -> None:
         ("u,beta\n10,1\n", "needs columns 'segment,beta' or 'u,v,beta'"),
         ("segment,beta\n0,1\n1,1\n7,1\n", "line 4: no such segment in the network"),
         ("segment,beta\n0,1\n-1,1\n", "line 3: no such segment in the network"),
+        ("segment,beta\n0,1\n3,1\n", "line 3: no such segment in the network"),  # one past the last
         ("u,v,beta\n10,11,1\n10,12,1\n", "line 3: no such segment in the network"),
         ("u,v,beta\n10,11,1\n99,12,1\n", "line 3: no such segment in the network"),
         ("u,v,beta\n10,11,1\n11,99,1\n", "line 3: no such segment in the network"),
@@ -269,3 +270,10 @@ def test_random_field_defaults() -> None:
             net, np.random.default_rng(2), 1e-3, correlation_m=500.0, sigma=0.5, n_features=256
         ),
     )
+
+
+def test_beta_csv_accepts_zero_and_fractional_beta(tmp_path: Path) -> None:
+    """β = 0 (a street nobody cares about) and β below 1 are valid CSV values."""
+    p = tmp_path / "b.csv"
+    p.write_text("segment,beta\n0,0\n1,0.5\n2,1e-3\n")
+    np.testing.assert_array_equal(beta_from_csv(_path3(), p), [0.0, 0.5, 1e-3])
