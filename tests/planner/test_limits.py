@@ -47,6 +47,9 @@ def test_highs_gets_what_the_build_and_warm_start_leave(eixample_cluster2: Plann
 
 def test_no_time_left_skips_highs_and_flies_the_warm_start(tiny2: PlanningInstance) -> None:
     """A limit already used up: no beam search, no HiGHS, an honest status and reason."""
+    for t in threading.enumerate():  # a solve abandoned by an earlier test would be reported first
+        if t.name == "fleetwatch-highs":
+            t.join(timeout=60.0)
     res = solve_milp(tiny2, MILP, started=time.perf_counter() - 30.0)
     assert res.extra["highs_status"] == "Not run: no time left"
     assert res.extra["highs_time_limit_s"] == 0.0
