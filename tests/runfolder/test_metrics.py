@@ -59,6 +59,7 @@ def _hand_tables(delivered_s: list[float]) -> dict[str, dict[str, list]]:
             "pickup_s": [0.0, 5.0, 0.0],
             "delivered_s": delivered_s,
             "delay_pct": [75.0, 0.0, 50.0],
+            "refused": [0, 0, 0],
         },
         "planner_calls": {
             "cpu_s": [0.1, 0.2, 0.6],
@@ -95,11 +96,13 @@ def test_metrics_of_hand_made_logs() -> None:
         "planner_calls": 3,
         "cpu_s_per_call": pytest.approx(0.3, rel=1e-12),
         "parcels_delivered": 3,
+        "parcels_refused": 0,
         "horizon_s": 35.0,
         "horizon_cap_hit": False,
         "fallbacks": {"infeasible": 1, "time_limit": 1},
         "largest_cluster": 3,
         "min_battery_pct": 70.0,
+        "mean_last_visit_s": 12.5,  # segments 0 and 1 last seen at 30 and 20 s, 2 and 3 never
         "wall_s": 1.25,
         "budget_overruns": 1,
         "invariant_violations": 1,
@@ -142,7 +145,14 @@ def test_metrics_of_a_run_with_nothing_logged() -> None:
     net = RoadNetwork.grid(2, 2, 100.0)
     empty = {
         "trajectory": {"segment": [], "t_end_s": [], "info_gain": [], "battery_pct": []},
-        "parcels": {"origin": [], "destination": [], "pickup_s": [], "delivered_s": [], "delay_pct": []},
+        "parcels": {
+            "origin": [],
+            "destination": [],
+            "pickup_s": [],
+            "delivered_s": [],
+            "delay_pct": [],
+            "refused": [],
+        },
         "planner_calls": {"cpu_s": [], "fallback_reason": []},
         "events": {"cluster": [], "kind": []},
         "drones": {"start_battery_pct": [88.0]},
