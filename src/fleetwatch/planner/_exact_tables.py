@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from fleetwatch.planner._ellipse import ELLIPSE_TOL_S, ellipse
 from fleetwatch.planner.instance import PlanningInstance
 
 __all__ = [
@@ -40,7 +41,7 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
 
-PRUNE_TOL_S = 1e-7
+PRUNE_TOL_S = ELLIPSE_TOL_S  # the planners' one budget slack (planner/_ellipse.py)
 """Budget tolerance (s) of pruning and of the search (the validator allows 1e-6 s)."""
 
 
@@ -71,15 +72,9 @@ def drone_graph(inst: PlanningInstance, k: int) -> DroneGraph:
     """
     net = inst.network
     d = inst.drones[k]
-    v = inst.speed_mps
-    sp = net.shortest_paths
-    d_o = sp.row_m(d.origin) / v
-    d_d = sp.row_m(d.destination) / v
-    tau_all = net.arc_length_m / v
+    arcs, d_o, d_d = ellipse(inst, k)
+    tau_all = net.arc_length_m / inst.speed_mps
     tail, head = net.arc_tail, net.arc_head
-    keep = (d_o[tail] + tau_all + d_d[head] <= d.budget_s + PRUNE_TOL_S) & (head != d.origin)
-    keep &= tail != d.destination
-    arcs = np.flatnonzero(keep).astype(np.int64)
     local = np.full(net.n_arcs, -1, dtype=np.int64)
     local[arcs] = np.arange(arcs.shape[0])
     return DroneGraph(
