@@ -1,4 +1,4 @@
-"""Scaling of one simulation with fleet size and network size (issue 6, item 3).
+"""Scaling of one simulation with fleet size and network size.
 
 For each network and fleet size, one run of a strategy (default: decentralized, the
 proposed method) with ``parcels = 5 × drones`` (the paper's 30 / 150 ratio) and the fast

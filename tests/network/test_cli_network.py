@@ -70,7 +70,7 @@ BAD_INPUT = {
 
 @pytest.mark.parametrize("case", sorted(BAD_INPUT))
 def test_bad_network_files(tmp_path: Path, capsys: pytest.CaptureFixture[str], case: str) -> None:
-    """Each bad-input case of issue 2: exit 2, one stderr line naming the problem, no traceback."""
+    """Each bad-input case: exit 2, one stderr line naming the problem, no traceback."""
     nodes, edges, expected = BAD_INPUT[case]
     spec = _pair(tmp_path, nodes, edges)
     line = _one_line_error(capsys, ["network", "info", "--network", str(spec)])
@@ -149,7 +149,7 @@ def test_bad_beta_source(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> 
 
 # ---------------------------------------------------------------------- info output
 def test_info_default_network_in_issue_bands(capsys: pytest.CaptureFixture[str]) -> None:
-    """``network info --json`` on the built-in network: figures inside issue 2's bands."""
+    """``network info --json`` on the built-in network: figures inside the expected bands."""
     info = _info_json(capsys, "eixample")
     assert 805 * 0.95 <= info["nodes"] <= 805 * 1.05  # type: ignore[operator]
     assert 1397 * 0.95 <= info["segments"] <= 1397 * 1.05  # type: ignore[operator]

@@ -1,4 +1,4 @@
-"""Planner calls of independent clusters in parallel processes (issue 6, item 3).
+"""Planner calls of independent clusters in parallel processes.
 
 Clusters that trigger at the same simulated instant are disjoint and plan with their
 own beliefs, so their planner calls are independent. :class:`ClusterPlanner` plans
