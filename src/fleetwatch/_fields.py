@@ -8,12 +8,14 @@ One convention shared by :mod:`fleetwatch.params` and
 
 from __future__ import annotations
 
+import tomllib
 from dataclasses import field
+from pathlib import Path
 from typing import Any
 
 from fleetwatch._errors import ConfigError
 
-__all__ = ["check_value", "spec"]
+__all__ = ["check_value", "read_toml", "spec"]
 
 
 def spec(
@@ -98,3 +100,30 @@ def check_value(key: str, hint: Any, value: Any, meta: Any, where: str) -> Any:
     if choices and value not in choices:
         raise ConfigError(f"{where}: {key} = {value!r} is unknown; use one of {', '.join(choices)}")
     return value
+
+
+def read_toml(path: str | Path, what: str, hint: str) -> tuple[Path, str, dict[str, Any]]:
+    """Read a TOML file for a user: its path, text and data, or a one-line ConfigError.
+
+    Parameters
+    ----------
+    path
+        The file.
+    what
+        What the file is, for the messages (``"config file"``, ``"sweep file"``).
+    hint
+        What to give instead when the file is missing (``"the path of a TOML file"``).
+
+    Raises
+    ------
+    ConfigError
+        The file is missing, not UTF-8 or not TOML.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"{what} {p} not found; give {hint}")
+    try:
+        text = p.read_text(encoding="utf-8")
+        return p, text, tomllib.loads(text)
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{what} {p} is not valid TOML ({exc}); fix the syntax") from None

@@ -26,13 +26,13 @@ range is a :class:`~fleetwatch.ConfigError` naming the key (``fleet.speed_mps``)
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any, TypeVar, get_type_hints
 
 from fleetwatch._errors import ConfigError
 from fleetwatch._fields import check_value as _check_value
+from fleetwatch._fields import read_toml
 from fleetwatch._fields import spec as _spec
 from fleetwatch.planner.options import PlannerOptions
 
@@ -221,13 +221,7 @@ class Parameters:
         ConfigError
             The file is missing or not TOML, or has an unknown key or a bad value.
         """
-        p = Path(path)
-        if not p.is_file():
-            raise ConfigError(f"config file {p} not found; give the path of a TOML file")
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"config file {p} is not valid TOML ({exc}); fix the syntax") from None
+        p, _, data = read_toml(path, "config file", "the path of a TOML file")
         return cls.from_dict(data, where=str(p))
 
     @classmethod

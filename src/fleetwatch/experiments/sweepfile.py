@@ -40,13 +40,13 @@ import difflib
 import hashlib
 import itertools
 import json
-import tomllib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from fleetwatch._errors import ConfigError
+from fleetwatch._fields import read_toml
 from fleetwatch.params import STRATEGIES, Parameters
 
 __all__ = [
@@ -195,14 +195,7 @@ def load_sweep(path: str | Path) -> Sweep:
     ConfigError
         The file is missing or not TOML, or has an unknown key or a bad value.
     """
-    p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"sweep file {p} not found; give the path of a SWEEP.toml file")
-    try:
-        text = p.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"sweep file {p} is not valid TOML ({exc}); fix the syntax") from None
+    p, text, data = read_toml(path, "sweep file", "the path of a SWEEP.toml file")
     return parse_sweep(data, where=str(p), root=p.parent, default_name=p.stem, source=text)
 
 
