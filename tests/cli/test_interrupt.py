@@ -159,10 +159,19 @@ def test_run_with_planner_pool_ctrl_c_from_terminal(tmp_path: Path) -> None:
 
 @pytest.mark.slow
 def test_plot_interrupted_leaves_no_figure(tmp_path: Path, run_folder: Path) -> None:
-    """`fleetwatch plot` stopped while drawing: exit 143 and no figures folder."""
-    out = tmp_path / "figs"
-    proc = _start(["plot", str(run_folder), "--out", str(out)], tmp_path)
-    _wait_for(out / f".partial-{proc.pid}", proc)
-    err = _interrupt(proc, signal.SIGTERM)
-    _check_ended(proc, err, signal.SIGTERM)
-    assert not out.exists()
+    """`fleetwatch plot` stopped while drawing: exit 143 and no figures folder.
+
+    The small run is drawn in about a second, so on a busy machine the command can
+    finish between the moment its partial folder appears and the signal: such a try
+    (exit 0, figures complete) is repeated, up to five times."""
+    for attempt in range(5):
+        out = tmp_path / f"figs{attempt}"
+        proc = _start(["plot", str(run_folder), "--out", str(out)], tmp_path)
+        _wait_for(out / f".partial-{proc.pid}", proc)
+        err = _interrupt(proc, signal.SIGTERM)
+        if proc.returncode == 0 and out.is_dir():
+            continue  # finished before the signal arrived
+        _check_ended(proc, err, signal.SIGTERM)
+        assert not out.exists()
+        return
+    pytest.fail("the plot finished before the signal in five tries")
