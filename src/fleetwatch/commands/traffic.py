@@ -193,20 +193,9 @@ def format_traffic_table(summary: dict[str, dict[str, float]]) -> str:
     """Plain-text table of the per-strategy summary (speed in m/s, density in veh/km)."""
     head = ["strategy", *(c[0] for c in _COLUMNS)]
     rows = [[name, *(fmt.format(vals[key]) for _, key, fmt in _COLUMNS)] for name, vals in summary.items()]
-    widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
-    lines = [
-        "  ".join(
-            h.ljust(w) if i == 0 else h.rjust(w) for i, (h, w) in enumerate(zip(head, widths, strict=True))
-        )
-    ]
-    lines.append("-" * len(lines[0]))
-    for r in rows:
-        lines.append(
-            "  ".join(
-                c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(r, widths, strict=True))
-            )
-        )
-    return "\n".join(lines)
+    from fleetwatch.runfolder.table import text_table
+
+    return text_table(head, rows)
 
 
 def _evaluate(args: argparse.Namespace) -> int:

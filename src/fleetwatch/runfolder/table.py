@@ -34,8 +34,10 @@ __all__ = [
     "format_text",
     "latex_rows",
     "markdown_rows",
+    "markdown_table",
     "table_rows",
     "tex_escape",
+    "text_table",
 ]
 
 TABLE_COLUMNS = ("Method", *(METRIC_LABELS[k] for k in TABLE1_KEYS))
@@ -163,7 +165,9 @@ def _fact_rows(metrics: Mapping[str, Mapping[str, Any]]) -> list[list[str]]:
     return rows
 
 
-def _text(header: Sequence[str], rows: list[list[str]]) -> str:
+def text_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """Aligned plain text: the first column left-aligned, the others right, a rule under
+    the header (every terminal table of fleetwatch)."""
     widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
 
     def line(cells: Sequence[str]) -> str:
@@ -175,7 +179,8 @@ def _text(header: Sequence[str], rows: list[list[str]]) -> str:
     return "\n".join([line(header), rule, *(line(r) for r in rows)])
 
 
-def _md(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+def markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    """A Markdown table, numeric columns (all but the first) right-aligned."""
     out = ["| " + " | ".join(header) + " |", "|" + "|".join(["---"] + ["---:"] * (len(header) - 1)) + "|"]
     out += ["| " + " | ".join(r) + " |" for r in rows]
     return "\n".join(out)
@@ -192,15 +197,15 @@ def format_text(metrics: Mapping[str, Mapping[str, Any]]) -> str:
     return (
         common_caption(metrics)
         + "\n"
-        + _text(COMMON_TABLE_COLUMNS, table_rows(metrics))
+        + text_table(COMMON_TABLE_COLUMNS, table_rows(metrics))
         + "\n"
         + textwrap.fill(common_footnote(metrics), width=100)
         + "\n\n"
         + _OWN_TITLE
         + "\n"
-        + _text(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
+        + text_table(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
         + "\n\n"
-        + _text(_FACT_COLUMNS, _fact_rows(metrics))
+        + text_table(_FACT_COLUMNS, _fact_rows(metrics))
     )
 
 
@@ -210,11 +215,11 @@ def format_markdown(metrics: Mapping[str, Mapping[str, Any]]) -> str:
         return ""
     return (
         f"## {common_caption(metrics)}\n\n"
-        + _md(COMMON_TABLE_COLUMNS, table_rows(metrics))
+        + markdown_table(COMMON_TABLE_COLUMNS, table_rows(metrics))
         + f"\n\n{common_footnote(metrics)}\n\n## {_OWN_TITLE}\n\n"
-        + _md(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
+        + markdown_table(OWN_TABLE_COLUMNS, table_rows(metrics, horizon="own"))
         + "\n\n## Run facts\n\n"
-        + _md(_FACT_COLUMNS, _fact_rows(metrics))
+        + markdown_table(_FACT_COLUMNS, _fact_rows(metrics))
         + "\n"
     )
 
@@ -238,7 +243,7 @@ def markdown_rows(header: Sequence[str], rows: Mapping[str, Sequence[str]]) -> s
     for s in in_table_order(rows):
         name = display_name(s)
         body.append([f"**{name}**" if s == PROPOSED else name, *rows[s]])
-    return _md(["Method", *header], body) + "\n"
+    return markdown_table(["Method", *header], body) + "\n"
 
 
 def tex_escape(text: str) -> str:

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from fleetwatch.runfolder.schema import display_name, in_table_order
+from fleetwatch.runfolder.table import markdown_table, text_table
 
 __all__ = ["ESTIMATORS", "better_estimator", "knowledge_markdown", "knowledge_rows", "knowledge_text"]
 
@@ -69,25 +70,10 @@ def knowledge_rows(summary: Mapping[str, Mapping[str, float]]) -> tuple[list[str
 def knowledge_text(summary: Mapping[str, Mapping[str, float]]) -> str:
     """The traffic-knowledge table as aligned plain text, with its title."""
     head, rows = knowledge_rows(summary)
-    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(head)]
-
-    def line(cells: list[str]) -> str:
-        return "  ".join(
-            c.ljust(w) if i == 0 else c.rjust(w) for i, (c, w) in enumerate(zip(cells, widths, strict=True))
-        )
-
-    first = line(head)
-    return "\n".join([TITLE, first, "-" * len(first), *(line(r) for r in rows)])
+    return TITLE + "\n" + text_table(head, rows)
 
 
 def knowledge_markdown(summary: Mapping[str, Mapping[str, float]]) -> str:
     """The traffic-knowledge table as a Markdown section (``## Traffic knowledge …``)."""
     head, rows = knowledge_rows(summary)
-    out = [
-        f"## {TITLE}",
-        "",
-        "| " + " | ".join(head) + " |",
-        "|" + "|".join(["---"] + ["---:"] * (len(head) - 1)) + "|",
-    ]
-    out += ["| " + " | ".join(r) + " |" for r in rows]
-    return "\n".join(out) + "\n"
+    return f"## {TITLE}\n\n" + markdown_table(head, rows) + "\n"
