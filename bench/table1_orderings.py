@@ -21,6 +21,9 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from fleetwatch.experiments.horizon import add_common_horizon
+from fleetwatch.experiments.store import load_results
+
 ORDERINGS = (
     ("info gain: Shortest < Distributed", "total_info_gain", ("shortest", "distributed"), "<"),
     ("info gain: Distributed < Decentralized", "total_info_gain", ("distributed", "decentralized"), "<"),
@@ -50,11 +53,9 @@ RATIOS = (
 
 def load(sweep: Path) -> pd.DataFrame:
     """One row per finished run, with the AoI at its seed's common horizon T*."""
-    df = pd.concat([pd.read_parquet(f) for f in sorted((sweep / "runs").glob("*.parquet"))])
-    df = df[df["status"] == "ok"].copy()
-    t_star = df.groupby("seed")["horizon_s"].transform("max")
-    df["aoi_common_pct"] = 100.0 * (1.0 - df["mean_last_visit_s"] / t_star)
-    return df
+    df = load_results(sweep)
+    df = df[df["status"] == "ok"]
+    return add_common_horizon(df, keys=[])
 
 
 def _ci(x: np.ndarray) -> str:
