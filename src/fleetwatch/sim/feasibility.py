@@ -24,9 +24,10 @@ from fleetwatch._errors import ConfigError
 from fleetwatch.network import RoadNetwork
 from fleetwatch.params import Parameters
 from fleetwatch.sim.demand import Orders
-from fleetwatch.sim.fleet import flight_pct
+from fleetwatch.sim.fleet import flight_pct_per_m
+from fleetwatch.sim.state import ParcelState, Stations
 
-__all__ = ["OrderEnergy", "check_run_feasible", "order_energy"]
+__all__ = ["OrderEnergy", "check_run_feasible", "order_energy", "parcel_energy"]
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -69,19 +70,30 @@ def order_energy(network: RoadNetwork, params: Parameters, orders: Orders, stati
     -------
     OrderEnergy
     """
-    sp = network.shortest_paths
-    to_station_m = sp.rows_m(stations).min(axis=0)
-    trip_m = np.array(
-        [sp.dist_m(int(o), int(d)) for o, d in zip(orders.origin, orders.destination, strict=True)],
-        dtype=np.float64,
-    )
-    metres = (
-        to_station_m[orders.origin]
-        + (1.0 + params.planning.detour_alpha) * trip_m
-        + to_station_m[orders.destination]
-    )
-    need = np.asarray(flight_pct(metres / params.fleet.speed_mps, params.fleet), dtype=np.float64)
-    need = need + params.simulation.reserve_margin_pct
+    st = Stations(network, stations)
+    return parcel_energy(ParcelState(network, orders, st, params), st, params)
+
+
+def parcel_energy(parcels: ParcelState, stations: Stations, params: Parameters) -> OrderEnergy:
+    """:func:`order_energy` from a run's parcel state: the dispatcher's own energy need
+    after pickup (``ParcelState.need_after_pickup``) plus the leg from the station
+    nearest the origin.
+
+    Parameters
+    ----------
+    parcels
+        The run's parcels (budgets and needs computed once).
+    stations
+        The run's charging stations.
+    params
+        Run parameters (the energy model).
+
+    Returns
+    -------
+    OrderEnergy
+    """
+    to_origin = flight_pct_per_m(params.fleet) * stations.dist_m[parcels.orders.origin]
+    need = np.asarray(parcels.need_after_pickup + to_origin, dtype=np.float64)
     return OrderEnergy(need_pct=need, flyable=need <= FULL_BATTERY_PCT)
 
 

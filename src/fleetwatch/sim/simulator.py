@@ -39,7 +39,7 @@ from fleetwatch.runfolder.metrics import metrics_from_logs
 from fleetwatch.sim.clusters import clusters_and_joins, components, member_components
 from fleetwatch.sim.demand import make_orders
 from fleetwatch.sim.dispatch import DispatchDecision, assign, charge_for_waiting
-from fleetwatch.sim.feasibility import check_run_feasible, order_energy
+from fleetwatch.sim.feasibility import check_run_feasible, parcel_energy
 from fleetwatch.sim.fleet import FleetStart, charging_stations, flight_pct, flight_pct_per_m, initial_fleet
 from fleetwatch.sim.parallel import ClusterPlanner
 from fleetwatch.sim.recorder import Recorder
@@ -127,9 +127,10 @@ def simulate(
     fleet = initial_fleet(net, params.fleet, fleet_rng)
     orders = make_orders(net, params.demand, demand_rng)
     stations = Stations(net, charging_stations(net, params.fleet))
-    energy = order_energy(net, params, orders, stations.nodes)
+    parcel_state = ParcelState(net, orders, stations, params)
+    energy = parcel_energy(parcel_state, stations, params)
     check_run_feasible(energy)
-    parcel_state = ParcelState(net, orders, stations, params, flyable=energy.flyable)
+    parcel_state.flyable = energy.flyable
     cluster_planner = ClusterPlanner(
         net, inf, opts, params.fleet.speed_mps, params.simulation.planner_workers, seed=params.seed
     )
